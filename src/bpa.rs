@@ -1,0 +1,279 @@
+//! The Backtracking Process Algorithm (SPEC §5): a breadth-first search backwards from the Top
+//! Event over the chain's predecessor lists, keeping every path whose probability is at least
+//! the truncation `ε`, up to depth `K`; the ranked sequences; and the coverage of the
+//! truncation against the exact total from backward products.
+
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use crate::markov::Chain;
+
+/// Parent of the depth-1 nodes: the Top Event itself.
+pub const ROOT: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BpaParams {
+    /// Index of the Top Event in the model.
+    pub event: usize,
+    /// Search depth `K`, in time steps.
+    pub depth: usize,
+    /// Truncation `ε`: paths below it are pruned. 0 keeps every path (exponential; tests).
+    pub truncation: f64,
+    /// Most nodes the tree may hold.
+    pub node_cap: u64,
+}
+
+/// A node of the tree: a cell from which the Top Event is reached along the path to the root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Node {
+    /// Chain state of the cell.
+    pub state: u64,
+    /// Parent node, or `ROOT`.
+    pub parent: u32,
+    /// Steps to the Top Event (1 for a cell that enters it in one step).
+    pub depth: u16,
+    pub first_child: u32,
+    pub child_count: u32,
+    /// `q(parent's cell | this cell)`; for depth 1, the probability of entering the event.
+    pub step_probability: f64,
+    /// Product of step probabilities up to the root.
+    pub path_probability: f64,
+}
+
+impl Node {
+    pub fn children(&self) -> Range<usize> {
+        self.first_child as usize..(self.first_child + self.child_count) as usize
+    }
+}
+
+/// Why a search ended early.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Stop {
+    /// The tree reached the node cap while expanding depth `depth`.
+    NodeCap { cap: u64, depth: usize },
+    Cancelled,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::NodeCap { cap, depth } => write!(
+                f,
+                "the search stopped at the node cap of {cap} nodes while expanding depth {depth}; the tree is incomplete (raise analysis.node_cap or the truncation)"
+            ),
+            Stop::Cancelled => f.write_str("the search was cancelled; the tree is incomplete"),
+        }
+    }
+}
+
+/// Total path probability at one depth: kept by the search, and exact (`ε = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthCoverage {
+    pub depth: usize,
+    pub nodes: u64,
+    pub kept: f64,
+    pub exact: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    pub kept: f64,
+    pub exact: f64,
+    pub per_depth: Vec<DepthCoverage>,
+}
+
+impl Coverage {
+    /// Share of the exact total that the truncated tree keeps.
+    pub fn fraction(&self) -> f64 {
+        if self.exact > 0.0 {
+            self.kept / self.exact
+        } else {
+            1.0
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tree {
+    pub params: BpaParams,
+    pub nodes: Vec<Node>,
+    /// The depth-1 nodes (children of the Top Event).
+    pub roots: Range<usize>,
+    pub stop: Option<Stop>,
+    /// Predecessor edges looked at.
+    pub edges_examined: u64,
+    /// Candidates dropped because their path probability fell below `ε`.
+    pub pruned: u64,
+    pub coverage: Coverage,
+    pub seconds: f64,
+}
+
+/// Runs the BPA. `cancel` is checked every 4096 nodes.
+pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>) -> Tree {
+    let started = Instant::now();
+    let eps = params.truncation;
+    let keep = |p: f64| p > 0.0 && p >= eps;
+    let exact_by_depth = chain.first_passage(params.event, params.depth);
+    let mut nodes: Vec<Node> = Vec::new();
+    let mut stop = None;
+    let mut pruned = 0u64;
+    let mut edges = 0u64;
+    let cap = params.node_cap;
+
+    // Depth 1: every live cell that enters the event in one step.
+    let first = &exact_by_depth[0];
+    let mut level: Vec<Node> = Vec::new();
+    for (s, &p) in first.iter().enumerate() {
+        if p > 0.0 && chain.is_live(s) {
+            edges += 1;
+            if keep(p) {
+                level.push(Node {
+                    state: s as u64,
+                    parent: ROOT,
+                    depth: 1,
+                    first_child: 0,
+                    child_count: 0,
+                    step_probability: p,
+                    path_probability: p,
+                });
+            } else {
+                pruned += 1;
+            }
+        }
+    }
+    sort_siblings(&mut level);
+    if level.len() as u64 > cap {
+        level.truncate(cap as usize);
+        stop = Some(Stop::NodeCap { cap, depth: 1 });
+    }
+    nodes.extend(level);
+    let roots = 0..nodes.len();
+
+    let mut current = roots.clone();
+    let mut depth = 1;
+    let mut children: Vec<Node> = Vec::new();
+    'levels: while depth < params.depth && stop.is_none() && !current.is_empty() {
+        depth += 1;
+        let next_start = nodes.len();
+        for i in current.clone() {
+            if i % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                stop = Some(Stop::Cancelled);
+                break 'levels;
+            }
+            let parent = nodes[i];
+            children.clear();
+            chain.for_each_predecessor(parent.state as usize, |pred, q| {
+                edges += 1;
+                let path = parent.path_probability * q;
+                if keep(path) {
+                    children.push(Node {
+                        state: pred as u64,
+                        parent: i as u32,
+                        depth: depth as u16,
+                        first_child: 0,
+                        child_count: 0,
+                        step_probability: q,
+                        path_probability: path,
+                    });
+                } else {
+                    pruned += 1;
+                }
+            });
+            sort_siblings(&mut children);
+            let room = cap.saturating_sub(nodes.len() as u64) as usize;
+            let full = children.len() > room;
+            if full {
+                children.truncate(room);
+            }
+            nodes[i].first_child = nodes.len() as u32;
+            nodes[i].child_count = children.len() as u32;
+            nodes.extend_from_slice(&children);
+            if full {
+                stop = Some(Stop::NodeCap { cap, depth });
+                break 'levels;
+            }
+        }
+        current = next_start..nodes.len();
+    }
+
+    let coverage = coverage(chain, &nodes, &exact_by_depth);
+    Tree {
+        params,
+        nodes,
+        roots,
+        stop,
+        edges_examined: edges,
+        pruned,
+        coverage,
+        seconds: started.elapsed().as_secs_f64(),
+    }
+}
+
+/// Siblings in decreasing path probability; ties by state, so the order is reproducible.
+fn sort_siblings(nodes: &mut [Node]) {
+    nodes.sort_by(|a, b| {
+        b.path_probability
+            .total_cmp(&a.path_probability)
+            .then(a.state.cmp(&b.state))
+    });
+}
+
+fn coverage(chain: &Chain<'_>, nodes: &[Node], exact_by_depth: &[Vec<f64>]) -> Coverage {
+    let mut per_depth: Vec<DepthCoverage> = exact_by_depth
+        .iter()
+        .enumerate()
+        .map(|(d, f)| DepthCoverage {
+            depth: d + 1,
+            nodes: 0,
+            kept: 0.0,
+            exact: f
+                .iter()
+                .enumerate()
+                .filter(|&(s, _)| chain.is_live(s))
+                .map(|(_, p)| p)
+                .sum(),
+        })
+        .collect();
+    for node in nodes {
+        let slot = &mut per_depth[node.depth as usize - 1];
+        slot.nodes += 1;
+        slot.kept += node.path_probability;
+    }
+    Coverage {
+        kept: per_depth.iter().map(|d| d.kept).sum(),
+        exact: per_depth.iter().map(|d| d.exact).sum(),
+        per_depth,
+    }
+}
+
+impl Tree {
+    /// Node indices ranked by path probability (highest first); ties by depth, then by node
+    /// order, which is reproducible.
+    pub fn ranked(&self) -> Vec<u32> {
+        let mut order: Vec<u32> = (0..self.nodes.len() as u32).collect();
+        order.sort_by(|&a, &b| {
+            let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
+            nb.path_probability
+                .total_cmp(&na.path_probability)
+                .then(na.depth.cmp(&nb.depth))
+                .then(a.cmp(&b))
+        });
+        order
+    }
+
+    /// The nodes of a sequence, from its start cell (the node) up to the depth-1 node.
+    pub fn path(&self, node: u32) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.nodes[node as usize].depth as usize);
+        let mut at = node;
+        while at != ROOT {
+            out.push(at);
+            at = self.nodes[at as usize].parent;
+        }
+        out
+    }
+
+    pub fn is_complete(&self) -> bool {
+        self.stop.is_none()
+    }
+}

@@ -1,0 +1,182 @@
+//! The cell-to-cell map `g` (SPEC §2-3): for every mapped cell, how many of its sample points
+//! land in each region after one step. Stored row-compressed per source configuration, with
+//! u32 region indices and integer arrival counts, so that `g = count / samples` is exact.
+//! Component transitions `h` are kept apart (`components.rs`): changing a failure rate never
+//! touches the map.
+
+pub mod build;
+pub mod quadrature;
+
+use std::collections::HashMap;
+
+pub use build::{BuildControl, MapError, MapProgress, MapRequest, build_map};
+pub use quadrature::Quadrature;
+
+use crate::space::{Cell, CellSpace, ConfigId, RegionId};
+
+/// Which cells the map covers (SPEC §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Extent {
+    /// The cells reachable from the initial cells.
+    #[default]
+    Reachable,
+    /// Every regular cell outside the Top Event.
+    Full,
+}
+
+/// Index of a region in a map's region table.
+pub type RegionIndex = u32;
+
+/// One source configuration's rows, indexed by region index.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ConfigRows {
+    /// `ptr[i]..ptr[i+1]` are the entries of region `i`'s row.
+    pub(crate) ptr: Vec<usize>,
+    pub(crate) target: Vec<RegionIndex>,
+    pub(crate) count: Vec<u32>,
+    /// Whether region `i` was simulated under this configuration.
+    pub(crate) simulated: Vec<bool>,
+}
+
+/// A row of `g`: target regions and how many sample points reached each.
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    pub targets: &'a [RegionIndex],
+    pub counts: &'a [u32],
+}
+
+/// Figures of a map build, for reports.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct MapStats {
+    /// Cells simulated (rows of `g`).
+    pub cells_mapped: u64,
+    /// Non-zero entries of `g`.
+    pub transitions: u64,
+    /// Sample points simulated in this build (cells reused from an earlier map not counted).
+    pub samples: u64,
+    /// Sample points that came back NaN or infinite.
+    pub numerical_failures: u64,
+    /// Sample points that left the bounds.
+    pub sink_arrivals: u64,
+    /// Breadth-first levels of the reachable set.
+    pub levels: u32,
+    /// Wall-clock seconds of the build.
+    pub seconds: f64,
+    /// Threads of the pool that built it.
+    pub threads: usize,
+}
+
+impl MapStats {
+    pub fn samples_per_second(&self) -> f64 {
+        if self.seconds > 0.0 {
+            self.samples as f64 / self.seconds
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The cell-to-cell map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Map {
+    pub(crate) space: CellSpace,
+    pub(crate) samples_per_cell: u32,
+    pub(crate) regions: Vec<RegionId>,
+    pub(crate) lookup: HashMap<RegionId, RegionIndex>,
+    pub(crate) rows: Vec<ConfigRows>,
+    pub stats: MapStats,
+}
+
+impl Map {
+    pub fn space(&self) -> &CellSpace {
+        &self.space
+    }
+
+    pub fn samples_per_cell(&self) -> u32 {
+        self.samples_per_cell
+    }
+
+    /// Regions in the table: every region that is a source or a target of some row.
+    pub fn region_count(&self) -> usize {
+        self.regions.len()
+    }
+
+    pub fn region(&self, index: RegionIndex) -> RegionId {
+        self.regions[index as usize]
+    }
+
+    pub fn index_of(&self, region: RegionId) -> Option<RegionIndex> {
+        self.lookup.get(&region).copied()
+    }
+
+    pub fn configs(&self) -> usize {
+        self.rows.len()
+    }
+
+    pub fn is_simulated(&self, region: RegionIndex, config: ConfigId) -> bool {
+        self.rows[config.0 as usize]
+            .simulated
+            .get(region as usize)
+            .copied()
+            .unwrap_or(false)
+    }
+
+    pub fn row(&self, region: RegionIndex, config: ConfigId) -> Row<'_> {
+        let rows = &self.rows[config.0 as usize];
+        let (a, b) = (rows.ptr[region as usize], rows.ptr[region as usize + 1]);
+        Row {
+            targets: &rows.target[a..b],
+            counts: &rows.count[a..b],
+        }
+    }
+
+    /// `g(to | from)`: the fraction of `from`'s sample points that land in `to`.
+    pub fn g(&self, from: Cell, to: RegionId) -> f64 {
+        let (Some(i), Some(j)) = (self.index_of(from.region), self.index_of(to)) else {
+            return 0.0;
+        };
+        let row = self.row(i, from.config);
+        row.targets
+            .iter()
+            .position(|&t| t == j)
+            .map_or(0.0, |k| f64::from(row.counts[k]) / f64::from(self.samples_per_cell))
+    }
+
+    /// Arrivals of `from`'s sample points in `to` (the numerator of `g`).
+    pub fn arrivals(&self, from: Cell, to: RegionId) -> u32 {
+        let (Some(i), Some(j)) = (self.index_of(from.region), self.index_of(to)) else {
+            return 0;
+        };
+        let row = self.row(i, from.config);
+        row.targets
+            .iter()
+            .position(|&t| t == j)
+            .map_or(0, |k| row.counts[k])
+    }
+
+    /// Every simulated cell, configuration by configuration.
+    pub fn simulated_cells(&self) -> impl Iterator<Item = (RegionIndex, ConfigId)> + '_ {
+        self.rows.iter().enumerate().flat_map(|(n, rows)| {
+            rows.simulated
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| **s)
+                .map(move |(i, _)| (i as RegionIndex, ConfigId(n as u32)))
+        })
+    }
+
+    /// Bytes held by the rows and the region table.
+    pub fn memory_bytes(&self) -> usize {
+        let rows: usize = self
+            .rows
+            .iter()
+            .map(|r| {
+                r.ptr.len() * size_of::<usize>()
+                    + r.target.len() * size_of::<RegionIndex>()
+                    + r.count.len() * size_of::<u32>()
+                    + r.simulated.len()
+            })
+            .sum();
+        rows + self.regions.len() * (size_of::<RegionId>() * 3 + size_of::<RegionIndex>())
+    }
+}

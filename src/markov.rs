@@ -1,0 +1,386 @@
+//! The Markov chain over mapped cells (SPEC §2, §5, §6): `q = h · g` evaluated on the fly,
+//! forward evolution `P(k+1) = Q P(k)` with Top Event and sinks absorbing, first-passage
+//! probabilities by backward products, and the predecessor lists the BPA walks.
+//!
+//! A chain state is a region of the map's table under a configuration:
+//! `state = config · regions + region_index`.
+
+use std::sync::OnceLock;
+
+use crate::components::ConfigTransitions;
+use crate::map::{Map, RegionIndex};
+use crate::space::{Cell, ConfigId, RegionKind, sink_name};
+use crate::topevent::TopEvent;
+
+/// What a chain state is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StateClass {
+    /// Simulated: it moves by `q`.
+    Live,
+    /// In a Top Event: absorbing.
+    TopEvent,
+    /// A sink: absorbing.
+    Sink,
+    /// A regular cell that was never simulated (a target that is never reached under `h`).
+    Unmapped,
+}
+
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ChainError {
+    #[error(
+        "the map is incomplete for these component transitions: cell {cell} is reached but was never simulated; rebuild the map"
+    )]
+    Incomplete { cell: String },
+    #[error("at most 32 Top Events are supported; the scenario has {0}")]
+    TooManyTopEvents(usize),
+}
+
+/// Predecessors of each target region under one source configuration.
+#[derive(Debug, Default)]
+struct ReverseRows {
+    ptr: Vec<usize>,
+    source: Vec<RegionIndex>,
+    count: Vec<u32>,
+}
+
+/// The chain of a map, a set of component transitions and the Top Events.
+pub struct Chain<'a> {
+    pub map: &'a Map,
+    pub transitions: &'a ConfigTransitions,
+    pub top_events: &'a [TopEvent],
+    regions: usize,
+    class: Vec<StateClass>,
+    /// Bit `t` set: the state is in Top Event `t`.
+    events: Vec<u32>,
+    inv_samples: f64,
+    reverse: OnceLock<Vec<ReverseRows>>,
+}
+
+/// Probabilities after one step of forward evolution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForwardStep {
+    pub k: usize,
+    /// Probability in each Top Event (absorbing, so: entered by step `k`).
+    pub top_events: Vec<f64>,
+    /// Probability in each sink, in the space's sink order, summed over configurations.
+    pub sinks: Vec<f64>,
+    /// Total probability (1 up to rounding): a check that nothing leaked.
+    pub total: f64,
+}
+
+impl<'a> Chain<'a> {
+    pub fn new(
+        map: &'a Map,
+        transitions: &'a ConfigTransitions,
+        top_events: &'a [TopEvent],
+    ) -> Result<Self, ChainError> {
+        if top_events.len() > 32 {
+            return Err(ChainError::TooManyTopEvents(top_events.len()));
+        }
+        let space = map.space();
+        let regions = map.region_count();
+        let configs = map.configs();
+        let mut class = vec![StateClass::Unmapped; regions * configs];
+        let mut events = vec![0u32; regions * configs];
+        for n in 0..configs {
+            for i in 0..regions {
+                let cell = Cell {
+                    region: map.region(i as RegionIndex),
+                    config: ConfigId(n as u32),
+                };
+                let s = n * regions + i;
+                for (t, event) in top_events.iter().enumerate() {
+                    if event.contains(space, cell) {
+                        events[s] |= 1 << t;
+                    }
+                }
+                class[s] = if events[s] != 0 {
+                    StateClass::TopEvent
+                } else if space.region_kind(cell.region) != RegionKind::Regular {
+                    StateClass::Sink
+                } else if map.is_simulated(i as RegionIndex, cell.config) {
+                    StateClass::Live
+                } else {
+                    StateClass::Unmapped
+                };
+            }
+        }
+        let chain = Self {
+            map,
+            transitions,
+            top_events,
+            regions,
+            class,
+            events,
+            inv_samples: 1.0 / f64::from(map.samples_per_cell()),
+            reverse: OnceLock::new(),
+        };
+        chain.check_closed()?;
+        Ok(chain)
+    }
+
+    /// Every state a live state can reach in one step must be live or absorbing.
+    fn check_closed(&self) -> Result<(), ChainError> {
+        for s in 0..self.class.len() {
+            if self.class[s] != StateClass::Live {
+                continue;
+            }
+            let (region, config) = self.split(s);
+            for &t in self.map.row(region, config).targets {
+                for step in self.transitions.successors(config) {
+                    let target = self.state(t, step.config);
+                    if self.class[target] == StateClass::Unmapped {
+                        return Err(ChainError::Incomplete {
+                            cell: self.map.space().vector(self.cell(target)).to_string(),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn state_count(&self) -> usize {
+        self.class.len()
+    }
+
+    pub fn regions(&self) -> usize {
+        self.regions
+    }
+
+    pub fn state(&self, region: RegionIndex, config: ConfigId) -> usize {
+        config.0 as usize * self.regions + region as usize
+    }
+
+    pub fn split(&self, state: usize) -> (RegionIndex, ConfigId) {
+        (
+            (state % self.regions) as RegionIndex,
+            ConfigId((state / self.regions) as u32),
+        )
+    }
+
+    pub fn state_of(&self, cell: Cell) -> Option<usize> {
+        self.map
+            .index_of(cell.region)
+            .map(|i| self.state(i, cell.config))
+    }
+
+    pub fn cell(&self, state: usize) -> Cell {
+        let (i, config) = self.split(state);
+        Cell {
+            region: self.map.region(i),
+            config,
+        }
+    }
+
+    pub fn class(&self, state: usize) -> StateClass {
+        self.class[state]
+    }
+
+    pub fn in_top_event(&self, state: usize, event: usize) -> bool {
+        self.events[state] & (1 << event) != 0
+    }
+
+    pub fn is_live(&self, state: usize) -> bool {
+        self.class[state] == StateClass::Live
+    }
+
+    /// `q` from a count of arrivals and `h`: the one place this product is formed, so that
+    /// forward, backward and the BPA round alike.
+    #[inline]
+    pub fn q(&self, count: u32, h: f64) -> f64 {
+        f64::from(count) * self.inv_samples * h
+    }
+
+    /// `q(to | from)` for two states.
+    pub fn transition(&self, from: usize, to: usize) -> f64 {
+        if !self.is_live(from) {
+            return if from == to { 1.0 } else { 0.0 };
+        }
+        let (r_from, n_from) = self.split(from);
+        let (r_to, n_to) = self.split(to);
+        let h = self.transitions.probability(n_from, n_to);
+        if h == 0.0 {
+            return 0.0;
+        }
+        let row = self.map.row(r_from, n_from);
+        row.targets
+            .iter()
+            .position(|&t| t == r_to)
+            .map_or(0.0, |k| self.q(row.counts[k], h))
+    }
+
+    /// The initial distribution as a probability vector over states.
+    pub fn distribution(&self, initial: &[(Cell, f64)]) -> Vec<f64> {
+        let mut p = vec![0.0; self.state_count()];
+        for &(cell, weight) in initial {
+            let s = self
+                .state_of(cell)
+                .expect("the map's region table holds every initial cell");
+            p[s] += weight;
+        }
+        p
+    }
+
+    /// One step of `P(k+1) = Q P(k)`.
+    pub fn forward_step(&self, p: &[f64], next: &mut [f64]) {
+        next.fill(0.0);
+        for (s, &mass) in p.iter().enumerate() {
+            if mass == 0.0 {
+                continue;
+            }
+            if self.class[s] != StateClass::Live {
+                next[s] += mass;
+                continue;
+            }
+            let (region, config) = self.split(s);
+            let row = self.map.row(region, config);
+            let successors = self.transitions.successors(config);
+            for (&t, &c) in row.targets.iter().zip(row.counts) {
+                for step in successors {
+                    next[self.state(t, step.config)] += mass * self.q(c, step.probability);
+                }
+            }
+        }
+    }
+
+    /// Forward evolution for `steps` steps, with the probabilities at `k = 0 ..= steps`.
+    pub fn forward(&self, initial: &[(Cell, f64)], steps: usize) -> Vec<ForwardStep> {
+        let mut p = self.distribution(initial);
+        let mut next = vec![0.0; p.len()];
+        let mut out = Vec::with_capacity(steps + 1);
+        out.push(self.summarize(0, &p));
+        for k in 1..=steps {
+            self.forward_step(&p, &mut next);
+            std::mem::swap(&mut p, &mut next);
+            out.push(self.summarize(k, &p));
+        }
+        out
+    }
+
+    fn summarize(&self, k: usize, p: &[f64]) -> ForwardStep {
+        let space = self.map.space();
+        let sink_base = space.regular_regions();
+        let mut top_events = vec![0.0; self.top_events.len()];
+        let mut sinks = vec![0.0; space.sink_count() as usize];
+        let mut total = 0.0;
+        for (s, &mass) in p.iter().enumerate() {
+            if mass == 0.0 {
+                continue;
+            }
+            total += mass;
+            for (t, slot) in top_events.iter_mut().enumerate() {
+                if self.in_top_event(s, t) {
+                    *slot += mass;
+                }
+            }
+            let region = self.cell(s).region;
+            if region.0 >= sink_base {
+                sinks[(region.0 - sink_base) as usize] += mass;
+            }
+        }
+        ForwardStep {
+            k,
+            top_events,
+            sinks,
+            total,
+        }
+    }
+
+    /// Names of the sinks, in the order `ForwardStep::sinks` lists them.
+    pub fn sink_names(&self) -> Vec<String> {
+        let space = self.map.space();
+        space
+            .sink_regions()
+            .map(|r| sink_name(space, space.region_kind(r)).unwrap_or_default())
+            .collect()
+    }
+
+    /// First-passage probabilities into Top Event `event`: element `d - 1` holds, for every
+    /// state, the probability of entering the event for the first time at exactly step `d`
+    /// (`d = 1 ..= depth`). Zero outside live states.
+    pub fn first_passage(&self, event: usize, depth: usize) -> Vec<Vec<f64>> {
+        let n = self.state_count();
+        let mut v: Vec<f64> = (0..n)
+            .map(|s| f64::from(u8::from(self.in_top_event(s, event))))
+            .collect();
+        let mut out = Vec::with_capacity(depth);
+        for _ in 0..depth {
+            let mut f = vec![0.0; n];
+            for (s, slot) in f.iter_mut().enumerate() {
+                if self.class[s] != StateClass::Live {
+                    continue;
+                }
+                let (region, config) = self.split(s);
+                let row = self.map.row(region, config);
+                let successors = self.transitions.successors(config);
+                let mut sum = 0.0;
+                for (&t, &c) in row.targets.iter().zip(row.counts) {
+                    for step in successors {
+                        sum += self.q(c, step.probability) * v[self.state(t, step.config)];
+                    }
+                }
+                *slot = sum;
+            }
+            v.clone_from(&f);
+            out.push(f);
+        }
+        out
+    }
+
+    fn reverse(&self) -> &[ReverseRows] {
+        self.reverse.get_or_init(|| {
+            (0..self.map.configs())
+                .map(|n| {
+                    let config = ConfigId(n as u32);
+                    let mut counts = vec![0usize; self.regions + 1];
+                    for r in 0..self.regions {
+                        if self.class[self.state(r as RegionIndex, config)] == StateClass::Live {
+                            for &t in self.map.row(r as RegionIndex, config).targets {
+                                counts[t as usize + 1] += 1;
+                            }
+                        }
+                    }
+                    for i in 0..self.regions {
+                        counts[i + 1] += counts[i];
+                    }
+                    let mut fill = counts.clone();
+                    let total = counts[self.regions];
+                    let mut rows = ReverseRows {
+                        ptr: counts,
+                        source: vec![0; total],
+                        count: vec![0; total],
+                    };
+                    for r in 0..self.regions {
+                        if self.class[self.state(r as RegionIndex, config)] != StateClass::Live {
+                            continue;
+                        }
+                        let row = self.map.row(r as RegionIndex, config);
+                        for (&t, &c) in row.targets.iter().zip(row.counts) {
+                            let at = fill[t as usize];
+                            rows.source[at] = r as RegionIndex;
+                            rows.count[at] = c;
+                            fill[t as usize] += 1;
+                        }
+                    }
+                    rows
+                })
+                .collect()
+        })
+    }
+
+    /// Calls `visit(predecessor, q)` for every live state that reaches `state` in one step,
+    /// with `q(state | predecessor)`.
+    pub fn for_each_predecessor(&self, state: usize, mut visit: impl FnMut(usize, f64)) {
+        let reverse = self.reverse();
+        let (region, config) = self.split(state);
+        for step in self.transitions.predecessors(config) {
+            let rows = &reverse[step.config.0 as usize];
+            let (a, b) = (rows.ptr[region as usize], rows.ptr[region as usize + 1]);
+            for k in a..b {
+                let source = self.state(rows.source[k], step.config);
+                visit(source, self.q(rows.count[k], step.probability));
+            }
+        }
+    }
+}

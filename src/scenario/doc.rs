@@ -1,0 +1,116 @@
+//! The scenario file as written: one serde type per TOML table, every table closed to unknown
+//! keys. Validation (`validate.rs`) turns this into a `Scenario`; the README documents each key.
+
+use std::collections::BTreeMap;
+
+use serde::Deserialize;
+
+use super::de::{MatrixEntry, OneOrMany, PerVariable, Real};
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioDoc {
+    pub name: Option<String>,
+    pub description: Option<String>,
+    /// `kind` plus the system's own keys; the system parses them.
+    pub system: toml::Table,
+    pub time: TimeDoc,
+    pub variables: Vec<VariableDoc>,
+    #[serde(default)]
+    pub components: Vec<ComponentDoc>,
+    pub quadrature: QuadratureDoc,
+    #[serde(default)]
+    pub map: MapDoc,
+    pub initial: OneOrMany<InitialDoc>,
+    pub top_event: OneOrMany<TopEventDoc>,
+    pub analysis: AnalysisDoc,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TimeDoc {
+    pub dt: Real,
+    pub unit: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VariableDoc {
+    pub name: String,
+    pub label: Option<String>,
+    pub unit: Option<String>,
+    pub lower: Real,
+    pub upper: Real,
+    pub cells: i64,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ComponentDoc {
+    pub name: String,
+    pub label: Option<String>,
+    pub states: Vec<String>,
+    pub per_step: Option<Vec<Vec<MatrixEntry>>>,
+    pub rates: Option<Vec<Vec<Real>>>,
+    pub rate_unit: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuadratureDoc {
+    pub points: Option<PerVariable>,
+    pub random: Option<i64>,
+    pub seed: Option<i64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapDoc {
+    pub extent: Option<ExtentDoc>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ExtentDoc {
+    Reachable,
+    Full,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialDoc {
+    /// A point, by variable name: the cell that holds it.
+    pub state: Option<BTreeMap<String, Real>>,
+    /// Or a 1-based cell vector of the partitions only.
+    pub cell: Option<Vec<i64>>,
+    #[serde(default)]
+    pub modes: BTreeMap<String, String>,
+    #[serde(default)]
+    pub components: BTreeMap<String, String>,
+    pub probability: Option<Real>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TopEventDoc {
+    pub name: Option<String>,
+    /// `[lower, upper]` by variable name; variables left out span their whole range.
+    pub bounds: Option<BTreeMap<String, Vec<Real>>>,
+    /// Allowed states by component name; components left out allow every state.
+    #[serde(default)]
+    pub components: BTreeMap<String, Vec<String>>,
+    /// Allowed values by mode name; modes left out allow every value.
+    #[serde(default)]
+    pub modes: BTreeMap<String, Vec<String>>,
+    /// Sinks that belong to the event (`x.above`, `level.below`).
+    #[serde(default)]
+    pub sinks: Vec<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysisDoc {
+    pub depth: i64,
+    pub truncation: Real,
+    pub node_cap: Option<i64>,
+}
