@@ -51,7 +51,10 @@ impl Node {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Stop {
     /// The tree reached the node cap while expanding depth `depth`.
-    NodeCap { cap: u64, depth: usize },
+    NodeCap {
+        cap: u64,
+        depth: usize,
+    },
     Cancelled,
 }
 

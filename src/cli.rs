@@ -36,9 +36,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Validate a scenario and print its cell counts, memory estimate and Top Event cells.
-    Check {
-        scenario: PathBuf,
-    },
+    Check { scenario: PathBuf },
     /// Build the cell-to-cell map and print its statistics.
     Map {
         scenario: PathBuf,
@@ -445,7 +443,13 @@ fn check_text(model: &Model) -> String {
                 format!("rates per {} converted over dt", unit.symbol())
             }
         };
-        let _ = writeln!(out, "Component    {} ({}): {}", c.name, how, c.values.join(", "));
+        let _ = writeln!(
+            out,
+            "Component    {} ({}): {}",
+            c.name,
+            how,
+            c.values.join(", ")
+        );
         for (i, from) in c.values.iter().enumerate() {
             let row: Vec<String> = comp
                 .matrix
@@ -493,7 +497,12 @@ fn check_text(model: &Model) -> String {
     };
     let _ = writeln!(out, "Map extent   {extent}");
     for &(cell, p) in &model.initial {
-        let _ = writeln!(out, "  initial    {}  probability {}", s.vector(cell), fmt_probability(p));
+        let _ = writeln!(
+            out,
+            "  initial    {}  probability {}",
+            s.vector(cell),
+            fmt_probability(p)
+        );
     }
     let m = model.memory_estimate();
     let _ = writeln!(

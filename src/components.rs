@@ -263,7 +263,11 @@ mod tests {
 
     #[test]
     fn rates_convert_by_exponential() {
-        let rates = vec![vec![0.0, 2.0, 1.0], vec![0.0, 0.0, 0.0], vec![0.5, 0.0, 0.0]];
+        let rates = vec![
+            vec![0.0, 2.0, 1.0],
+            vec![0.0, 0.0, 0.0],
+            vec![0.5, 0.0, 0.0],
+        ];
         let m = StepMatrix::from_rates(&rates, 3, 0.1).unwrap();
         let stay = (-0.3f64).exp();
         assert!((m.get(0, 0) - stay).abs() < 1e-16);

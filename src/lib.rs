@@ -6,13 +6,13 @@
 //! usable with no terminal at all; `cli` and `tui` are front ends over the same calls.
 
 pub mod bpa;
+pub mod cli;
 pub mod components;
 pub mod map;
 pub mod markov;
 pub mod model;
+pub mod report;
 pub mod scenario;
 pub mod space;
 pub mod system;
 pub mod topevent;
-pub mod report;
-pub mod cli;

@@ -82,7 +82,10 @@ impl TimeUnit {
 pub enum MatrixSource {
     PerStep,
     /// Rates per `unit`, converted over `dt`.
-    Rates { unit: TimeUnit, rates: Vec<Vec<f64>> },
+    Rates {
+        unit: TimeUnit,
+        rates: Vec<Vec<f64>>,
+    },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -263,7 +266,10 @@ fn time_step(doc: &ScenarioDoc) -> Result<(f64, TimeUnit), Problem> {
         Some(u) => TimeUnit::parse(u).ok_or_else(|| {
             Problem::new(
                 key.key("unit"),
-                format!("unknown time unit \"{u}\" (valid: {})", TimeUnit::valid_list("")),
+                format!(
+                    "unknown time unit \"{u}\" (valid: {})",
+                    TimeUnit::valid_list("")
+                ),
             )
         })?,
     };
@@ -293,7 +299,10 @@ fn variables(docs: &[VariableDoc]) -> Result<Vec<Variable>, Problem> {
         if !names.insert(v.name.clone()) {
             return Err(Problem::new(
                 k.key("name"),
-                format!("a variable named `{}` is already defined; names must be unique", v.name),
+                format!(
+                    "a variable named `{}` is already defined; names must be unique",
+                    v.name
+                ),
             ));
         }
         let (lower, upper) = (v.lower.value, v.upper.value);
@@ -357,16 +366,25 @@ fn component_dimensions(docs: &[ComponentDoc]) -> Result<Vec<Discrete>, Problem>
         if !names.insert(c.name.clone()) {
             return Err(Problem::new(
                 k.key("name"),
-                format!("a component named `{}` is already defined; names must be unique", c.name),
+                format!(
+                    "a component named `{}` is already defined; names must be unique",
+                    c.name
+                ),
             ));
         }
         if c.states.is_empty() {
-            return Err(Problem::new(k.key("states"), "a component needs at least one state"));
+            return Err(Problem::new(
+                k.key("states"),
+                "a component needs at least one state",
+            ));
         }
         let mut states = HashSet::new();
         for (j, s) in c.states.iter().enumerate() {
             if s.trim().is_empty() {
-                return Err(Problem::new(k.key("states").index(j), "a state name cannot be empty"));
+                return Err(Problem::new(
+                    k.key("states").index(j),
+                    "a state name cannot be empty",
+                ));
             }
             if !states.insert(s) {
                 return Err(Problem::new(
@@ -557,9 +575,7 @@ fn quadrature(doc: &QuadratureDoc, space: &CellSpace) -> Result<Quadrature, Prob
                 if n < 1 {
                     let k = match points {
                         PerVariable::List(_) => key.key("points").index(i),
-                        PerVariable::ByName(_) => {
-                            key.key("points").key(&space.variables[i].name)
-                        }
+                        PerVariable::ByName(_) => key.key("points").key(&space.variables[i].name),
                     };
                     return Err(Problem::new(
                         k,
@@ -577,9 +593,7 @@ fn quadrature(doc: &QuadratureDoc, space: &CellSpace) -> Result<Quadrature, Prob
             if total > MAX_SAMPLES_PER_CELL {
                 return Err(Problem::new(
                     key.key("points"),
-                    format!(
-                        "{total} points per cell; at most {MAX_SAMPLES_PER_CELL} are allowed"
-                    ),
+                    format!("{total} points per cell; at most {MAX_SAMPLES_PER_CELL} are allowed"),
                 ));
             }
             Quadrature::Grid {
@@ -590,12 +604,17 @@ fn quadrature(doc: &QuadratureDoc, space: &CellSpace) -> Result<Quadrature, Prob
             if count < 1 || count as u64 > MAX_SAMPLES_PER_CELL {
                 return Err(Problem::new(
                     key.key("random"),
-                    format!("{count} points per cell; give a whole number from 1 to {MAX_SAMPLES_PER_CELL}"),
+                    format!(
+                        "{count} points per cell; give a whole number from 1 to {MAX_SAMPLES_PER_CELL}"
+                    ),
                 ));
             }
             let seed = doc.seed.unwrap_or(0);
             if seed < 0 {
-                return Err(Problem::new(key.key("seed"), "the seed is a whole number >= 0"));
+                return Err(Problem::new(
+                    key.key("seed"),
+                    "the seed is a whole number >= 0",
+                ));
             }
             Quadrature::Random {
                 count: count as u32,
@@ -630,8 +649,15 @@ fn unknown_name<'a>(
         Some(best) => format!(": did you mean `{best}`?"),
         None => String::new(),
     };
-    let list = if list.is_empty() { "none".to_string() } else { list };
-    Problem::new(key, format!("no {what} is named `{name}`{hint} (valid: {list})"))
+    let list = if list.is_empty() {
+        "none".to_string()
+    } else {
+        list
+    };
+    Problem::new(
+        key,
+        format!("no {what} is named `{name}`{hint} (valid: {list})"),
+    )
 }
 
 /// The memory a map over every regular cell would need, roughly.
@@ -661,15 +687,6 @@ pub fn physical_memory() -> Option<u64> {
 
 fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result<(), Problem> {
     let estimate = estimate_memory(space, quadrature);
-    if space.regular_regions() + space.sink_count() > u64::from(u32::MAX) {
-        return Err(Problem::new(
-            KeyPath::root().key("variables"),
-            format!(
-                "a full map of {} regions exceeds the 2^32 regions a map can index; use fewer cells or extent = \"reachable\"",
-                space.regular_regions()
-            ),
-        ));
-    }
     if let Some(memory) = physical_memory()
         && estimate.bytes > memory
     {
@@ -680,6 +697,15 @@ fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result<(), Proble
                 estimate.cells,
                 human_bytes(estimate.bytes),
                 human_bytes(memory)
+            ),
+        ));
+    }
+    if space.regular_regions() + space.sink_count() > u64::from(u32::MAX) {
+        return Err(Problem::new(
+            KeyPath::root().key("variables"),
+            format!(
+                "a full map of {} regions exceeds the 2^32 regions a map can index; use fewer cells or extent = \"reachable\"",
+                space.regular_regions()
             ),
         ));
     }
@@ -738,7 +764,10 @@ fn initial(
 ) -> Result<Vec<(Cell, f64)>, Problem> {
     let key = KeyPath::root().key("initial");
     if docs.is_empty() {
-        return Err(Problem::new(key, "no initial state; add an [initial] table"));
+        return Err(Problem::new(
+            key,
+            "no initial state; add an [initial] table",
+        ));
     }
     let given = docs.iter().filter(|d| d.probability.is_some()).count();
     if given != 0 && given != docs.len() {
@@ -749,9 +778,19 @@ fn initial(
     }
     let mut out = Vec::with_capacity(docs.len());
     for (i, d) in docs.iter().enumerate() {
-        let k = if docs.len() == 1 { key.clone() } else { key.index(i) };
+        let k = if docs.len() == 1 {
+            key.clone()
+        } else {
+            key.index(i)
+        };
         let default_modes = system.default_modes();
-        let modes = discrete_value(&space.modes, &d.modes, &k.key("modes"), "mode", &default_modes)?;
+        let modes = discrete_value(
+            &space.modes,
+            &d.modes,
+            &k.key("modes"),
+            "mode",
+            &default_modes,
+        )?;
         let states = discrete_value(
             &space.components,
             &d.components,
@@ -875,7 +914,11 @@ fn top_events(docs: &[TopEventDoc], space: &CellSpace) -> Result<Vec<TopEvent>, 
     let mut names = HashSet::new();
     let mut out = Vec::with_capacity(docs.len());
     for (i, d) in docs.iter().enumerate() {
-        let k = if docs.len() == 1 { key.clone() } else { key.index(i) };
+        let k = if docs.len() == 1 {
+            key.clone()
+        } else {
+            key.index(i)
+        };
         let name = d.name.clone().unwrap_or_else(|| {
             if docs.len() == 1 {
                 "Top Event".to_string()
@@ -943,8 +986,18 @@ fn allowed_set(
     Ok(sets)
 }
 
-fn top_event(d: &TopEventDoc, name: String, space: &CellSpace, k: &KeyPath) -> Result<TopEvent, Problem> {
-    let components = allowed_set(&space.components, &d.components, &k.key("components"), "component")?;
+fn top_event(
+    d: &TopEventDoc,
+    name: String,
+    space: &CellSpace,
+    k: &KeyPath,
+) -> Result<TopEvent, Problem> {
+    let components = allowed_set(
+        &space.components,
+        &d.components,
+        &k.key("components"),
+        "component",
+    )?;
     let modes = allowed_set(&space.modes, &d.modes, &k.key("modes"), "mode")?;
     let mut sinks = Vec::with_capacity(d.sinks.len());
     for (j, s) in d.sinks.iter().enumerate() {
@@ -962,7 +1015,8 @@ fn top_event(d: &TopEventDoc, name: String, space: &CellSpace, k: &KeyPath) -> R
     let (partitions, bounds) = match &d.bounds {
         None => (None, None),
         Some(given) => {
-            let mut bounds: Vec<(f64, f64)> = space.variables.iter().map(|v| (v.lower, v.upper)).collect();
+            let mut bounds: Vec<(f64, f64)> =
+                space.variables.iter().map(|v| (v.lower, v.upper)).collect();
             for (var, pair) in given {
                 let kk = k.key("bounds").key(var);
                 let Some(i) = space.variables.iter().position(|v| &v.name == var) else {
@@ -977,14 +1031,19 @@ fn top_event(d: &TopEventDoc, name: String, space: &CellSpace, k: &KeyPath) -> R
                 let [lo, hi] = pair.as_slice() else {
                     return Err(Problem::new(
                         kk,
-                        format!("give the event bounds as [lower, upper]; found {} numbers", pair.len()),
+                        format!(
+                            "give the event bounds as [lower, upper]; found {} numbers",
+                            pair.len()
+                        ),
                     ));
                 };
                 let (lo, hi) = (lo.value, hi.value);
                 if !(lo.is_finite() && hi.is_finite()) || lo > hi {
                     return Err(Problem::new(
                         kk,
-                        format!("event bounds [{lo}, {hi}] of `{var}` must be finite with lower <= upper"),
+                        format!(
+                            "event bounds [{lo}, {hi}] of `{var}` must be finite with lower <= upper"
+                        ),
                     ));
                 }
                 if lo < v.lower || hi > v.upper || lo >= v.upper || hi <= v.lower {
@@ -1000,7 +1059,10 @@ fn top_event(d: &TopEventDoc, name: String, space: &CellSpace, k: &KeyPath) -> R
             }
             let ranges = TopEvent::centre_ranges(space, &bounds);
             let partitions = ranges.into_iter().collect::<Option<Vec<_>>>();
-            (Some(partitions.unwrap_or_default()).filter(|p| !p.is_empty()), Some(bounds))
+            (
+                Some(partitions.unwrap_or_default()).filter(|p| !p.is_empty()),
+                Some(bounds),
+            )
         }
     };
     // A box in which some variable has no centre selects no regular cell.
@@ -1020,7 +1082,11 @@ fn analysis(doc: &AnalysisDoc) -> Result<Analysis, Problem> {
     if doc.depth < 1 || doc.depth > i64::from(u16::MAX) {
         return Err(Problem::new(
             key.key("depth"),
-            format!("depth {} is not valid; the search depth is a whole number of steps from 1 to {}", doc.depth, u16::MAX),
+            format!(
+                "depth {} is not valid; the search depth is a whole number of steps from 1 to {}",
+                doc.depth,
+                u16::MAX
+            ),
         ));
     }
     let eps = doc.truncation.value;

@@ -109,7 +109,10 @@ impl Discrete {
     }
 
     pub fn index_of(&self, value: &str) -> Option<u32> {
-        self.values.iter().position(|v| v == value).map(|i| i as u32)
+        self.values
+            .iter()
+            .position(|v| v == value)
+            .map(|i| i as u32)
     }
 }
 
@@ -522,12 +525,7 @@ pub struct CellVector(pub CellDescription, Option<String>);
 
 impl fmt::Display for CellVector {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let parts: Vec<String> = self
-            .0
-            .one_based()
-            .iter()
-            .map(ToString::to_string)
-            .collect();
+        let parts: Vec<String> = self.0.one_based().iter().map(ToString::to_string).collect();
         match &self.1 {
             None => write!(f, "[{}]", parts.join(" ")),
             Some(name) if parts.is_empty() => write!(f, "[{name}]"),
@@ -592,11 +590,12 @@ mod tests {
         assert_eq!(space.regular_cells(), 5 * 150 * 3);
         let sink = space.locate(&[14.0, 0.0, 0.0, 600.0, 0.0, 0.0], &[]);
         assert_eq!(
-            space.vector(Cell {
-                region: sink,
-                config: ConfigId(2)
-            })
-            .to_string(),
+            space
+                .vector(Cell {
+                    region: sink,
+                    config: ConfigId(2)
+                })
+                .to_string(),
             "[x.above | 3]"
         );
     }

@@ -92,14 +92,21 @@ pub enum MapError {
     #[error(
         "the map would exceed {limit} cells (reached {reached} after {levels} levels); coarsen the partition or raise the limit"
     )]
-    TooManyCells { limit: u64, reached: u64, levels: u32 },
+    TooManyCells {
+        limit: u64,
+        reached: u64,
+        levels: u32,
+    },
     #[error("the map would need more than 2^32 regions; coarsen the partition")]
     RegionOverflow,
 }
 
+/// A row while the map is being built: target regions and arrival counts.
+type BuildRow = Vec<(RegionIndex, u32)>;
+
 /// The rows while they are being built, per configuration and region index.
 struct Rows {
-    per_config: Vec<Vec<Option<Vec<(RegionIndex, u32)>>>>,
+    per_config: Vec<Vec<Option<BuildRow>>>,
 }
 
 struct Table {
@@ -221,7 +228,7 @@ pub fn build_map(
                 if config_rows.len() <= source as usize {
                     config_rows.resize(source as usize + 1, None);
                 }
-                let targets: Vec<(RegionIndex, u32)> = match &config_rows[source as usize] {
+                let targets: BuildRow = match &config_rows[source as usize] {
                     Some(row) => row.clone(),
                     None => {
                         let arrivals = results.next().expect("one result per fresh cell");
@@ -360,7 +367,9 @@ fn simulate_block(
                 let cell = cells[c];
                 let lanes = LANES.min(samples - first);
                 let arrivals = simulate_chunk(req, w, cell, first, lanes)?;
-                counters.samples.fetch_add(u64::from(lanes), Ordering::Relaxed);
+                counters
+                    .samples
+                    .fetch_add(u64::from(lanes), Ordering::Relaxed);
                 if first + lanes == samples {
                     counters.cells.fetch_add(1, Ordering::Relaxed);
                 }
@@ -436,7 +445,12 @@ fn simulate_chunk(
 }
 
 /// Re-runs a batch that panicked point by point to name the point.
-fn find_panicking_sample(req: &MapRequest<'_>, start: &SampleBatch, cell: Cell, first: u32) -> MapError {
+fn find_panicking_sample(
+    req: &MapRequest<'_>,
+    start: &SampleBatch,
+    cell: Cell,
+    first: u32,
+) -> MapError {
     let space = req.space;
     let components = space.config_states(cell.config);
     let mut message = String::from("(no message)");
@@ -476,7 +490,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 fn unpack(map: Map) -> (Table, Rows, MapStats) {
     let mut per_config = Vec::with_capacity(map.rows.len());
     for rows in &map.rows {
-        let mut v: Vec<Option<Vec<(RegionIndex, u32)>>> = vec![None; rows.simulated.len()];
+        let mut v: Vec<Option<BuildRow>> = vec![None; rows.simulated.len()];
         for (i, slot) in v.iter_mut().enumerate() {
             if rows.simulated[i] {
                 let (a, b) = (rows.ptr[i], rows.ptr[i + 1]);

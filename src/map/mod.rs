@@ -136,10 +136,9 @@ impl Map {
             return 0.0;
         };
         let row = self.row(i, from.config);
-        row.targets
-            .iter()
-            .position(|&t| t == j)
-            .map_or(0.0, |k| f64::from(row.counts[k]) / f64::from(self.samples_per_cell))
+        row.targets.iter().position(|&t| t == j).map_or(0.0, |k| {
+            f64::from(row.counts[k]) / f64::from(self.samples_per_cell)
+        })
     }
 
     /// Arrivals of `from`'s sample points in `to` (the numerator of `g`).

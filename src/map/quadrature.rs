@@ -148,7 +148,10 @@ mod tests {
             cells: 3,
         };
         let space = CellSpace::new(vec![v], vec![], vec![]).unwrap();
-        let q = Quadrature::Random { count: 1000, seed: 9 };
+        let q = Quadrature::Random {
+            count: 1000,
+            seed: 9,
+        };
         let mut a = SampleBatch::new(1, 0, 1000);
         let mut b = SampleBatch::new(1, 0, 500);
         let mut scratch = CellScratch::new(&space);

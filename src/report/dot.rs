@@ -12,7 +12,10 @@ pub fn run(ctx: &RunContext<'_>) -> String {
     let mut out = String::new();
     let _ = writeln!(out, "digraph bpa {{");
     let _ = writeln!(out, "  rankdir=TB;");
-    let _ = writeln!(out, "  node [shape=box, fontname=\"monospace\", fontsize=10];");
+    let _ = writeln!(
+        out,
+        "  node [shape=box, fontname=\"monospace\", fontsize=10];"
+    );
     let _ = writeln!(out, "  edge [dir=back];");
     let _ = writeln!(
         out,

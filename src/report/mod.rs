@@ -148,7 +148,11 @@ fn state_phrase(space: &CellSpace, component: usize, state: u32) -> String {
 /// The ranked sequences, at most `limit` of them (0: all).
 pub fn ranked_sequences(chain: &Chain<'_>, tree: &Tree, limit: usize) -> Vec<SequenceView> {
     let order = tree.ranked();
-    let take = if limit == 0 { order.len() } else { limit.min(order.len()) };
+    let take = if limit == 0 {
+        order.len()
+    } else {
+        limit.min(order.len())
+    };
     order[..take]
         .iter()
         .enumerate()
@@ -205,22 +209,6 @@ pub fn children(tree: &Tree, node: u32) -> std::ops::Range<usize> {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn probabilities_print_compactly() {
-        assert_eq!(fmt_probability(0.5), "0.5");
-        assert_eq!(fmt_probability(2e-7), "2e-7");
-        assert_eq!(fmt_probability(1.0 / 3.0 * 1e-7), "3.333e-8");
-        assert_eq!(fmt_probability(1.0), "1");
-        assert_eq!(fmt_probability(0.0), "0");
-        assert_eq!(fmt_number(-5.0), "-5");
-        assert_eq!(fmt_number(std::f64::consts::PI / 3.0), "1.047198");
-    }
-}
-
 /// What every rendering of a BPA run needs.
 pub struct RunContext<'a> {
     pub model: &'a crate::model::Model,
@@ -240,5 +228,21 @@ impl RunContext<'_> {
     pub fn event_cells(&self) -> u64 {
         let e = &self.model.top_events[self.tree.params.event];
         e.regular_cell_count() + e.sink_cell_count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn probabilities_print_compactly() {
+        assert_eq!(fmt_probability(0.5), "0.5");
+        assert_eq!(fmt_probability(2e-7), "2e-7");
+        assert_eq!(fmt_probability(1.0 / 3.0 * 1e-7), "3.333e-8");
+        assert_eq!(fmt_probability(1.0), "1");
+        assert_eq!(fmt_probability(0.0), "0");
+        assert_eq!(fmt_number(-5.0), "-5");
+        assert_eq!(fmt_number(std::f64::consts::PI / 3.0), "1.047198");
     }
 }

@@ -4,9 +4,7 @@
 
 use std::fmt::Write;
 
-use super::{
-    RunContext, SequenceView, children, fmt_probability, fmt_range, ranked_sequences,
-};
+use super::{RunContext, SequenceView, children, fmt_probability, fmt_range, ranked_sequences};
 use crate::bpa::ROOT;
 use crate::model::human_bytes;
 
@@ -76,7 +74,11 @@ fn tree(ctx: &RunContext<'_>, out: &mut String) {
         return;
     }
     // Depth-first, children in the tree's order (highest path probability first).
-    let limit = if ctx.tree_nodes == 0 { usize::MAX } else { ctx.tree_nodes };
+    let limit = if ctx.tree_nodes == 0 {
+        usize::MAX
+    } else {
+        ctx.tree_nodes
+    };
     let mut printed = 0usize;
     let mut stack: Vec<(u32, String, bool)> = Vec::new();
     let push_children = |stack: &mut Vec<(u32, String, bool)>, node: u32, prefix: &str| {

@@ -229,7 +229,12 @@ impl SourceMap {
     }
 
     /// Places an error at a byte span, for the parser's own errors.
-    pub fn at_span(&self, span: Option<Range<usize>>, key: String, message: String) -> ScenarioError {
+    pub fn at_span(
+        &self,
+        span: Option<Range<usize>>,
+        key: String,
+        message: String,
+    ) -> ScenarioError {
         ScenarioError {
             origin: self.origin.clone(),
             line_col: span.map(|s| self.line_col(s.start)),
@@ -243,7 +248,12 @@ impl SourceMap {
 pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
     candidates
         .into_iter()
-        .map(|c| (strsim::jaro_winkler(&word.to_lowercase(), &c.to_lowercase()), c))
+        .map(|c| {
+            (
+                strsim::jaro_winkler(&word.to_lowercase(), &c.to_lowercase()),
+                c,
+            )
+        })
         .filter(|(score, _)| *score > 0.7)
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c)
@@ -253,10 +263,7 @@ pub fn nearest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
 /// spelling; Rust type names become words.
 pub fn humanize_serde_message(message: &str) -> String {
     let message = message.trim();
-    for (prefix, what) in [
-        ("unknown field `", "key"),
-        ("unknown variant `", "value"),
-    ] {
+    for (prefix, what) in [("unknown field `", "key"), ("unknown variant `", "value")] {
         if let Some(rest) = message.strip_prefix(prefix)
             && let Some((word, tail)) = rest.split_once('`')
         {
@@ -270,7 +277,9 @@ pub fn humanize_serde_message(message: &str) -> String {
                 .collect::<Vec<_>>()
                 .join(", ");
             return match nearest(word, valid.iter().map(String::as_str)) {
-                Some(best) => format!("unknown {what} `{word}`: did you mean `{best}`? (valid: {list})"),
+                Some(best) => {
+                    format!("unknown {what} `{word}`: did you mean `{best}`? (valid: {list})")
+                }
                 None => format!("unknown {what} `{word}` (valid: {list})"),
             };
         }
@@ -322,7 +331,8 @@ mod tests {
             m,
             "unknown key `lowr`: did you mean `lower`? (valid: `name`, `lower`, `upper`, `cells`)"
         );
-        let m = humanize_serde_message("unknown variant `reachible`, expected `reachable` or `full`");
+        let m =
+            humanize_serde_message("unknown variant `reachible`, expected `reachable` or `full`");
         assert!(m.contains("did you mean `reachable`?"), "{m}");
     }
 
@@ -344,7 +354,10 @@ mod tests {
         assert_eq!(e.line_col, Some((5, 3)));
         assert_eq!(e.to_string(), "t.toml:5:3: `v[2].name`: bad");
         // A key that is absent is placed at its nearest ancestor.
-        let e = map.locate(Problem::new(KeyPath::root().key("v").index(0).key("unit"), "x"));
+        let e = map.locate(Problem::new(
+            KeyPath::root().key("v").index(0).key("unit"),
+            "x",
+        ));
         assert_eq!(e.line_col.map(|l| l.0), Some(2));
     }
 }

@@ -20,7 +20,7 @@ struct DriftParams {
     /// Decay rate per variable name, per second; 0 when left out.
     #[serde(default)]
     decay: BTreeMap<String, Real>,
-    /// Speed factor per component state, by component name.
+    /// Speed factor per component state, by component name (negative reverses the drift).
     #[serde(default)]
     speed_factor: BTreeMap<String, Vec<Real>>,
 }
@@ -46,22 +46,26 @@ impl Drift {
     pub(super) fn build(table: toml::Table, ctx: &SystemContext<'_>) -> Result<Self, Problem> {
         let params: DriftParams = parse_params(table)?;
         let base = KeyPath::root().key("system");
-        let per_variable = |key: &str, given: &BTreeMap<String, Real>| -> Result<Vec<f64>, Problem> {
-            let mut out = vec![0.0; ctx.variables.len()];
-            for (name, value) in given {
-                let Some(i) = ctx.variables.iter().position(|v| &v.name == name) else {
-                    return Err(Problem::new(
-                        base.key(key).key(name),
-                        format!("no variable is named `{name}` (variables: {})", names(ctx)),
-                    ));
-                };
-                if !value.value.is_finite() {
-                    return Err(Problem::new(base.key(key).key(name), "must be a finite number"));
+        let per_variable =
+            |key: &str, given: &BTreeMap<String, Real>| -> Result<Vec<f64>, Problem> {
+                let mut out = vec![0.0; ctx.variables.len()];
+                for (name, value) in given {
+                    let Some(i) = ctx.variables.iter().position(|v| &v.name == name) else {
+                        return Err(Problem::new(
+                            base.key(key).key(name),
+                            format!("no variable is named `{name}` (variables: {})", names(ctx)),
+                        ));
+                    };
+                    if !value.value.is_finite() {
+                        return Err(Problem::new(
+                            base.key(key).key(name),
+                            "must be a finite number",
+                        ));
+                    }
+                    out[i] = value.value;
                 }
-                out[i] = value.value;
-            }
-            Ok(out)
-        };
+                Ok(out)
+            };
         let velocity = per_variable("velocity", &params.velocity)?;
         let decay = per_variable("decay", &params.decay)?;
         for (name, &k) in ctx.variables.iter().zip(&decay) {
@@ -80,10 +84,17 @@ impl Drift {
         for (name, values) in &params.speed_factor {
             let key = base.key("speed_factor").key(name);
             let Some(m) = ctx.components.iter().position(|c| &c.name == name) else {
-                let valid: Vec<_> = ctx.components.iter().map(|c| format!("`{}`", c.name)).collect();
+                let valid: Vec<_> = ctx
+                    .components
+                    .iter()
+                    .map(|c| format!("`{}`", c.name))
+                    .collect();
                 return Err(Problem::new(
                     key,
-                    format!("no component is named `{name}` (components: {})", valid.join(", ")),
+                    format!(
+                        "no component is named `{name}` (components: {})",
+                        valid.join(", ")
+                    ),
                 ));
             };
             let states = ctx.components[m].values.len();
@@ -97,10 +108,10 @@ impl Drift {
                 ));
             }
             for (i, v) in values.iter().enumerate() {
-                if !v.value.is_finite() || v.value < 0.0 {
+                if !v.value.is_finite() {
                     return Err(Problem::new(
                         key.index(i),
-                        format!("factor {} is not a finite number >= 0", v.value),
+                        format!("factor {} is not a finite number", v.value),
                     ));
                 }
             }

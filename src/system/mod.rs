@@ -106,7 +106,12 @@ pub trait System: Send + Sync {
 
     /// Facts about a state worth showing beside a cell (for a controller: the mode its rules
     /// would choose there), as `(what, value)` pairs.
-    fn annotate(&self, _state: &[f64], _modes: &[u32], _components: &[u32]) -> Vec<(String, String)> {
+    fn annotate(
+        &self,
+        _state: &[f64],
+        _modes: &[u32],
+        _components: &[u32],
+    ) -> Vec<(String, String)> {
         Vec::new()
     }
 }
@@ -134,13 +139,19 @@ pub fn build(table: &toml::Table, ctx: &SystemContext<'_>) -> Result<Arc<dyn Sys
         Some(_) => {
             return Err(Problem::new(
                 base.key("kind"),
-                format!("expected a string naming the system (one of {})", kinds_list()),
+                format!(
+                    "expected a string naming the system (one of {})",
+                    kinds_list()
+                ),
             ));
         }
         None => {
             return Err(Problem::new(
                 base.key("kind"),
-                format!("missing key `kind`: name the system (one of {})", kinds_list()),
+                format!(
+                    "missing key `kind`: name the system (one of {})",
+                    kinds_list()
+                ),
             ));
         }
     };
@@ -155,10 +166,7 @@ pub fn build(table: &toml::Table, ctx: &SystemContext<'_>) -> Result<Arc<dyn Sys
             };
             Err(Problem::new(
                 base.key("kind"),
-                format!(
-                    "unknown system `{other}`{hint} (valid: {})",
-                    kinds_list()
-                ),
+                format!("unknown system `{other}`{hint} (valid: {})", kinds_list()),
             ))
         }
     }

@@ -1,0 +1,166 @@
+//! Test support: a system whose every transition is read from a table, so that tests know the
+//! exact `g` of every cell without trusting the map builder, and helpers to assemble a chain
+//! without a scenario file.
+#![allow(dead_code)]
+
+use ccmt::components::{ConfigTransitions, StepMatrix};
+use ccmt::map::{BuildControl, Extent, Map, MapRequest, Quadrature, build_map};
+use ccmt::space::{Cell, CellSpace, ConfigId, Discrete, RegionId, Variable};
+use ccmt::system::System;
+use ccmt::topevent::TopEvent;
+
+/// Where one sample point goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// 0-based cell and mode value.
+    Cell(u32, u32),
+    Below,
+    Above,
+    NotANumber,
+}
+
+/// One variable `x` in `[0, cells)` with unit cells, an optional mode, and a table
+/// `targets[config][mode][cell][sample]`. The grid quadrature puts sample `i` of cell `j` at
+/// `j + (i + 1/2)/S`; the step reads `(j, i)` back from the point and moves it to the centre of
+/// its target cell, so `g(j | j', m', n') = #{i : target = j} / S` exactly.
+#[derive(Debug, Clone)]
+pub struct TableSystem {
+    pub cells: u32,
+    pub samples: u32,
+    pub modes: Vec<Discrete>,
+    pub targets: Vec<Vec<Vec<Vec<Target>>>>,
+    /// Mixed radix of the components, to turn states into a configuration id.
+    pub radix: Vec<u32>,
+}
+
+impl TableSystem {
+    pub fn config_of(&self, states: &[u32]) -> usize {
+        let mut id = 0usize;
+        for (&s, &r) in states.iter().zip(&self.radix) {
+            id = id * r as usize + s as usize;
+        }
+        id
+    }
+}
+
+impl System for TableSystem {
+    fn kind(&self) -> &'static str {
+        "table"
+    }
+
+    fn modes(&self) -> &[Discrete] {
+        &self.modes
+    }
+
+    fn step(&self, _dt: f64, state: &mut [f64], modes: &mut [u32], components: &[u32]) {
+        let x = state[0];
+        let j = x.floor() as usize;
+        let i = ((x - j as f64) * f64::from(self.samples)).floor() as usize;
+        let m = modes.first().copied().unwrap_or(0) as usize;
+        let target = self.targets[self.config_of(components)][m][j][i];
+        match target {
+            Target::Cell(c, mode) => {
+                state[0] = f64::from(c) + 0.5;
+                if let Some(slot) = modes.first_mut() {
+                    *slot = mode;
+                }
+            }
+            Target::Below => state[0] = -1.0,
+            Target::Above => state[0] = f64::from(self.cells) + 1.0,
+            Target::NotANumber => state[0] = f64::NAN,
+        }
+    }
+}
+
+pub fn unit_variable(name: &str, cells: u32) -> Variable {
+    Variable {
+        name: name.into(),
+        label: name.into(),
+        unit: "m".into(),
+        lower: 0.0,
+        upper: f64::from(cells),
+        cells,
+    }
+}
+
+pub fn component(name: &str, states: usize) -> Discrete {
+    Discrete {
+        name: name.into(),
+        label: name.into(),
+        values: (0..states).map(|s| format!("{name}-s{s}")).collect(),
+    }
+}
+
+/// Everything a chain needs, owned.
+pub struct Setup {
+    pub space: CellSpace,
+    pub system: Box<dyn System>,
+    pub quadrature: Quadrature,
+    pub matrices: Vec<StepMatrix>,
+    pub transitions: ConfigTransitions,
+    pub top_events: Vec<TopEvent>,
+    pub initial: Vec<Cell>,
+    pub extent: Extent,
+    pub dt: f64,
+}
+
+impl Setup {
+    pub fn request(&self) -> MapRequest<'_> {
+        MapRequest {
+            space: &self.space,
+            system: self.system.as_ref(),
+            dt: self.dt,
+            quadrature: &self.quadrature,
+            transitions: &self.transitions,
+            top_events: &self.top_events,
+            extent: self.extent,
+            initial: &self.initial,
+        }
+    }
+
+    pub fn build(&self) -> Map {
+        build_map(&self.request(), &BuildControl::default(), None).expect("map builds")
+    }
+}
+
+/// A Top Event over an inclusive range of 0-based partitions of the first variable.
+pub fn box_event(space: &CellSpace, first: u32, last: u32) -> TopEvent {
+    let mut partitions: Vec<(u32, u32)> =
+        space.variables.iter().map(|v| (0, v.cells - 1)).collect();
+    partitions[0] = (first, last);
+    TopEvent {
+        name: "TE".into(),
+        partitions: Some(partitions),
+        bounds: None,
+        modes: space
+            .modes
+            .iter()
+            .map(|m| vec![true; m.values.len()])
+            .collect(),
+        components: space
+            .components
+            .iter()
+            .map(|c| vec![true; c.values.len()])
+            .collect(),
+        sinks: Vec::new(),
+    }
+}
+
+pub fn cell(space: &CellSpace, partitions: &[u32], modes: &[u32], states: &[u32]) -> Cell {
+    Cell {
+        region: space.region_of(partitions, modes),
+        config: space.config_of(states),
+    }
+}
+
+pub fn regular(id: u64, config: u32) -> Cell {
+    Cell {
+        region: RegionId(id),
+        config: ConfigId(config),
+    }
+}
+
+/// `|a - b| <= rel · max(|a|, |b|)`, with an absolute floor for values that are both tiny.
+pub fn close(a: f64, b: f64, rel: f64) -> bool {
+    (a - b).abs() <= rel * a.abs().max(b.abs()) || (a - b).abs() < 1e-300
+}
