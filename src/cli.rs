@@ -35,6 +35,14 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the interactive explorer (the default with no command): edit, run, browse.
+    Tui {
+        /// Scenario file (default: the embedded paper baseline).
+        scenario: Option<PathBuf>,
+        /// Keymap file merged over the default (default: ~/.config/ccmt/keymap.toml if present).
+        #[arg(long, value_name = "FILE")]
+        keymap: Option<PathBuf>,
+    },
     /// Validate a scenario and print its cell counts, memory estimate and Top Event cells.
     Check { scenario: PathBuf },
     /// Build the cell-to-cell map and print its statistics.
@@ -152,12 +160,20 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         None => None,
     };
     let progress = !cli.quiet && std::io::stderr().is_terminal();
-    let Some(command) = cli.command else {
-        use clap::CommandFactory;
-        let help = Cli::command().render_help().to_string();
-        let _ = write!(stdout, "{help}");
-        return Ok(());
-    };
+    let command = cli.command.unwrap_or(Command::Tui {
+        scenario: None,
+        keymap: None,
+    });
+    if let Command::Tui { scenario, keymap } = &command {
+        // The explorer's jobs run on their own threads and use the global pool, so the thread
+        // count is set there.
+        if let Some(n) = cli.threads {
+            let _ = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global();
+        }
+        return crate::tui::run(scenario.as_deref(), keymap.as_deref());
+    }
     let work = || execute(command, progress);
     let report = match pool {
         Some(pool) => pool.install(work),
@@ -187,6 +203,7 @@ impl Report {
 
 fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
     match command {
+        Command::Tui { .. } => unreachable!("the explorer is started before"),
         Command::Check { scenario } => {
             let model = scenario::load(&scenario)?;
             Ok(Report::to_stdout(check_text(&model)))
@@ -389,21 +406,9 @@ fn emit(stdout: &mut dyn Write, output: Option<&Path>, text: &str) -> Result<(),
                 }
             })
             .map_err(|e| CliError::Failure(format!("cannot write the output: {e}"))),
-        Some(path) => write_atomic(path, text.as_bytes())
+        Some(path) => crate::fsutil::write_atomic(path, text.as_bytes())
             .map_err(|e| CliError::Failure(format!("cannot write {}: {e}", path.display()))),
     }
-}
-
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let mut file = tempfile::NamedTempFile::new_in(dir)?;
-    file.write_all(bytes)?;
-    file.as_file().sync_all()?;
-    file.persist(path).map_err(|e| e.error)?;
-    Ok(())
 }
 
 fn check_text(model: &Model) -> String {

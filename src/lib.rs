@@ -8,6 +8,8 @@
 pub mod bpa;
 pub mod cli;
 pub mod components;
+pub mod fsutil;
+pub mod jobs;
 pub mod map;
 pub mod markov;
 pub mod model;
@@ -16,3 +18,4 @@ pub mod scenario;
 pub mod space;
 pub mod system;
 pub mod topevent;
+pub mod tui;

@@ -148,10 +148,12 @@ impl<'a> Chain<'a> {
         self.regions
     }
 
+    #[inline]
     pub fn state(&self, region: RegionIndex, config: ConfigId) -> usize {
         config.0 as usize * self.regions + region as usize
     }
 
+    #[inline]
     pub fn split(&self, state: usize) -> (RegionIndex, ConfigId) {
         (
             (state % self.regions) as RegionIndex,
@@ -160,17 +162,11 @@ impl<'a> Chain<'a> {
     }
 
     pub fn state_of(&self, cell: Cell) -> Option<usize> {
-        self.map
-            .index_of(cell.region)
-            .map(|i| self.state(i, cell.config))
+        self.map.state_of(cell)
     }
 
     pub fn cell(&self, state: usize) -> Cell {
-        let (i, config) = self.split(state);
-        Cell {
-            region: self.map.region(i),
-            config,
-        }
+        self.map.state_cell(state)
     }
 
     pub fn class(&self, state: usize) -> StateClass {

@@ -113,6 +113,7 @@ pub struct MemoryEstimate {
 }
 
 /// Everything an analysis needs, checked.
+#[derive(Clone)]
 pub struct Model {
     pub name: String,
     pub description: String,
@@ -243,6 +244,37 @@ impl Model {
     /// Index of the Top Event with this name.
     pub fn top_event_index(&self, name: &str) -> Option<usize> {
         self.top_events.iter().position(|t| t.name == name)
+    }
+
+    /// A canonical description of everything that determines the map `g`: the system and its
+    /// resolved parameters, the cell space, `dt`, the quadrature, the extent, the initial cells,
+    /// the Top Events (never simulated) and the non-zero pattern of `h` (which cells are
+    /// reachable). Two models with the same description have the same map.
+    pub fn map_inputs(&self) -> String {
+        let support: Vec<Vec<u32>> = (0..self.space.configs())
+            .map(|n| {
+                self.transitions
+                    .successors(crate::space::ConfigId(n))
+                    .iter()
+                    .map(|s| s.config.0)
+                    .collect()
+            })
+            .collect();
+        format!(
+            "system={} {}\nspace={:?}\ndt={:e}\nquadrature={:?}\nextent={:?}\ninitial={:?}\nevents={:?}\nsupport={:?}",
+            self.system_kind,
+            self.system.fingerprint(),
+            self.space,
+            self.dt,
+            self.quadrature,
+            self.extent,
+            self.initial_cells,
+            self.top_events
+                .iter()
+                .map(|t| (&t.partitions, &t.modes, &t.components, &t.sinks))
+                .collect::<Vec<_>>(),
+            support,
+        )
     }
 
     /// Component transitions rebuilt from the current matrices (after an edit of a rate).

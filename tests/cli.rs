@@ -352,11 +352,16 @@ fn the_same_map_with_one_and_two_threads() {
 }
 
 #[test]
-fn no_argument_prints_help_for_now() {
+fn no_argument_without_a_terminal_points_to_the_headless_commands() {
+    // The explorer needs a terminal; under a pipe it says so instead of drawing garbage.
     let out = ccmt().output().unwrap();
-    assert!(out.status.success());
-    let text = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(stderr.contains("the explorer needs a terminal"), "{stderr}");
     for command in ["check", "map", "run", "forward"] {
-        assert!(text.contains(command), "{text}");
+        assert!(stderr.contains(command), "{stderr}");
     }
+    assert!(out.stdout.is_empty(), "nothing drawn on a pipe");
+    let help = ccmt().arg("--help").output().unwrap();
+    assert!(String::from_utf8(help.stdout).unwrap().contains("tui"));
 }

@@ -113,6 +113,36 @@ impl Map {
         self.rows.len()
     }
 
+    /// Chain states: every region of the table under every configuration.
+    pub fn state_count(&self) -> usize {
+        self.regions.len() * self.rows.len()
+    }
+
+    /// The chain state of a region under a configuration: `config · regions + region_index`.
+    pub fn state(&self, region: RegionIndex, config: ConfigId) -> usize {
+        config.0 as usize * self.regions.len() + region as usize
+    }
+
+    pub fn split(&self, state: usize) -> (RegionIndex, ConfigId) {
+        let n = self.regions.len();
+        ((state % n) as RegionIndex, ConfigId((state / n) as u32))
+    }
+
+    /// The cell of a chain state.
+    pub fn state_cell(&self, state: usize) -> Cell {
+        let (i, config) = self.split(state);
+        Cell {
+            region: self.regions[i as usize],
+            config,
+        }
+    }
+
+    /// The chain state of a cell, if its region is in the table.
+    pub fn state_of(&self, cell: Cell) -> Option<usize> {
+        self.index_of(cell.region)
+            .map(|i| self.state(i, cell.config))
+    }
+
     pub fn is_simulated(&self, region: RegionIndex, config: ConfigId) -> bool {
         self.rows[config.0 as usize]
             .simulated

@@ -146,6 +146,10 @@ impl System for Drift {
         "drift"
     }
 
+    fn fingerprint(&self) -> String {
+        format!("{self:?}")
+    }
+
     fn step(&self, dt: f64, state: &mut [f64], _modes: &mut [u32], components: &[u32]) {
         let t = dt * self.speed(components);
         for ((x, &v), &k) in state.iter_mut().zip(&self.velocity).zip(&self.decay) {

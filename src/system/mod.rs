@@ -104,6 +104,14 @@ pub trait System: Send + Sync {
         }
     }
 
+    /// Everything that determines the system's steps, resolved (parameters read from files
+    /// included), as text: two systems with the same fingerprint step alike. Used to tell
+    /// whether a map is still valid. Every system with parameters must implement it; the
+    /// default suits only a system without any.
+    fn fingerprint(&self) -> String {
+        String::new()
+    }
+
     /// Facts about a state worth showing beside a cell (for a controller: the mode its rules
     /// would choose there), as `(what, value)` pairs.
     fn annotate(

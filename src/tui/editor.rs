@@ -1,0 +1,580 @@
+//! The scenario as the explorer edits it: the TOML document (comments and layout kept), the
+//! editable fields found in it, typed checks as the user types, stepping numbers, and saving
+//! atomically without overwriting a file that changed on disk.
+//!
+//! The document text is the single source of truth: every accepted edit rewrites one value in
+//! it, and the model is rebuilt from the text by the same code that reads scenario files, so the
+//! editor shows exactly the messages `ccmt check` prints.
+
+use std::path::{Path, PathBuf};
+use std::time::SystemTime;
+
+use toml_edit::{DocumentMut, Item, Value};
+
+use crate::model::Model;
+use crate::scenario::source::{KeyPath, Segment};
+use crate::scenario::{self, ScenarioError};
+
+/// What a file looked like when it was read or written, to notice changes made by others.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FileStamp {
+    pub len: u64,
+    pub modified: Option<SystemTime>,
+    pub text: String,
+}
+
+impl FileStamp {
+    pub fn read(path: &Path) -> Option<Self> {
+        let meta = std::fs::metadata(path).ok()?;
+        let text = std::fs::read_to_string(path).ok()?;
+        Some(Self {
+            len: meta.len(),
+            modified: meta.modified().ok(),
+            text,
+        })
+    }
+}
+
+/// The scenario being edited.
+#[derive(Debug, Clone)]
+pub struct ScenarioDocument {
+    /// The file, or `None` for the embedded scenario.
+    pub path: Option<PathBuf>,
+    pub origin: String,
+    pub base_dir: PathBuf,
+    pub doc: DocumentMut,
+    /// The text as last read or saved: edits are unsaved while the document differs from it.
+    pub saved_text: String,
+    /// The file as last read or saved.
+    pub disk: Option<FileStamp>,
+}
+
+impl ScenarioDocument {
+    /// Reads a scenario file and checks it.
+    pub fn open(path: &Path) -> Result<(Self, Model), ScenarioError> {
+        let text = scenario::read_text(path)?;
+        let origin = path.display().to_string();
+        let base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        let document = Self::from_text(Some(path.to_path_buf()), &origin, &base_dir, &text)?;
+        let model = document.model()?;
+        Ok((document, model))
+    }
+
+    /// A scenario from text (the embedded default, or a test's).
+    pub fn from_text(
+        path: Option<PathBuf>,
+        origin: &str,
+        base_dir: &Path,
+        text: &str,
+    ) -> Result<Self, ScenarioError> {
+        // Parse with the scenario reader first: its errors are located and worded for people.
+        scenario::parse(origin, text, base_dir)?;
+        let doc: DocumentMut = text
+            .parse()
+            .map_err(|e: toml_edit::TomlError| ScenarioError {
+                origin: origin.to_string(),
+                line_col: None,
+                key: String::new(),
+                message: e.message().to_string(),
+            })?;
+        let disk = path.as_deref().and_then(FileStamp::read);
+        Ok(Self {
+            path,
+            origin: origin.to_string(),
+            base_dir: base_dir.to_path_buf(),
+            doc,
+            saved_text: text.to_string(),
+            disk,
+        })
+    }
+
+    pub fn text(&self) -> String {
+        self.doc.to_string()
+    }
+
+    pub fn is_dirty(&self) -> bool {
+        self.text() != self.saved_text
+    }
+
+    /// The model of the current text.
+    pub fn model(&self) -> Result<Model, ScenarioError> {
+        model_of(&self.origin, &self.base_dir, &self.text())
+    }
+
+    /// The model the document would have with one value replaced, without changing it.
+    pub fn try_value(&self, key: &KeyPath, value: Value) -> Result<(DocumentMut, Model), String> {
+        let mut doc = self.doc.clone();
+        set_value(&mut doc, key, value)?;
+        let model = model_of(&self.origin, &self.base_dir, &doc.to_string()).map_err(|e| {
+            // The line and column refer to the edited text; the key is what matters here.
+            if e.key.is_empty() {
+                e.message
+            } else {
+                format!("`{}`: {}", e.key, e.message)
+            }
+        })?;
+        Ok((doc, model))
+    }
+
+    /// Whether the file on disk differs from what was last read or saved.
+    pub fn changed_on_disk(&self) -> bool {
+        match (&self.path, &self.disk) {
+            (Some(path), Some(stamp)) => FileStamp::read(path).as_ref() != Some(stamp),
+            (Some(path), None) => path.exists(),
+            _ => false,
+        }
+    }
+
+    /// Saves atomically (temporary file, sync, rename) to `path`, which becomes the file.
+    pub fn save_to(&mut self, path: &Path) -> std::io::Result<()> {
+        let text = self.text();
+        crate::fsutil::write_atomic(path, text.as_bytes())?;
+        self.path = Some(path.to_path_buf());
+        self.origin = path.display().to_string();
+        self.base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        self.saved_text = text;
+        self.disk = FileStamp::read(path);
+        Ok(())
+    }
+}
+
+fn model_of(origin: &str, base_dir: &Path, text: &str) -> Result<Model, ScenarioError> {
+    let parsed = scenario::parse(origin, text, base_dir)?;
+    Model::from_parsed(&parsed)
+}
+
+/// What a field holds, which decides how it is parsed and stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FieldKind {
+    /// A whole number, stepped by one.
+    Integer,
+    /// A real number (or an expression like "2/3"), stepped in its second significant digit.
+    Real,
+    /// A probability, stepped by decades.
+    Probability,
+}
+
+/// One editable value of the document.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Field {
+    pub key: KeyPath,
+    /// The section it is shown under ("Variables", "System").
+    pub group: String,
+    pub label: String,
+    pub kind: FieldKind,
+    /// Whether a change leaves the map valid (failure probabilities, depth, truncation).
+    pub live: bool,
+}
+
+/// Finds the editable fields of a scenario: the system's numbers, `dt`, each variable's bounds
+/// and cells, the components' probabilities or rates, the quadrature, the Top Event bounds and
+/// the analysis settings.
+pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
+    let mut out = Vec::new();
+    let root = KeyPath::root();
+    let item = doc.as_item();
+    if let Some(system) = item.get("system") {
+        let group = format!("System ({})", model.system_kind);
+        numeric_leaves(system, &root.key("system"), "", &group, &mut out);
+        out.retain(|f| f.key != root.key("system").key("kind"));
+    }
+    if item.get("time").and_then(|t| t.get("dt")).is_some() {
+        out.push(field(
+            root.key("time").key("dt"),
+            "Time",
+            "dt",
+            FieldKind::Real,
+            false,
+        ));
+    }
+    if let Some(vars) = item.get("variables").and_then(Item::as_array_of_tables) {
+        for (i, table) in vars.iter().enumerate() {
+            let name = table.get("name").and_then(Item::as_str).unwrap_or("?");
+            let group = format!("Variable {name}");
+            let k = root.key("variables").index(i);
+            for (key, kind) in [
+                ("lower", FieldKind::Real),
+                ("upper", FieldKind::Real),
+                ("cells", FieldKind::Integer),
+            ] {
+                if table.get(key).is_some() {
+                    out.push(field(k.key(key), &group, key, kind, false));
+                }
+            }
+        }
+    }
+    if let Some(comps) = item.get("components").and_then(Item::as_array_of_tables) {
+        for (i, table) in comps.iter().enumerate() {
+            let name = table.get("name").and_then(Item::as_str).unwrap_or("?");
+            let states: Vec<String> = model
+                .space
+                .components
+                .get(i)
+                .map(|c| c.values.clone())
+                .unwrap_or_default();
+            let group = format!("Component {name}");
+            let k = root.key("components").index(i);
+            for (matrix, kind) in [
+                ("per_step", FieldKind::Probability),
+                ("rates", FieldKind::Real),
+            ] {
+                let Some(rows) = table.get(matrix).and_then(Item::as_array) else {
+                    continue;
+                };
+                for (r, row) in rows.iter().enumerate() {
+                    let Some(row) = row.as_array() else { continue };
+                    for (c, entry) in row.iter().enumerate() {
+                        // "rest" follows from the row; rates on the diagonal are zero.
+                        let numeric = entry.as_float().is_some() || entry.as_integer().is_some();
+                        if !numeric || (matrix == "rates" && r == c) {
+                            continue;
+                        }
+                        let from = states.get(r).map_or("?", String::as_str);
+                        let to = states.get(c).map_or("?", String::as_str);
+                        let what = if matrix == "rates" { "rate" } else { "P" };
+                        out.push(field(
+                            k.key(matrix).index(r).index(c),
+                            &group,
+                            &format!("{what} {from} → {to}"),
+                            kind,
+                            true,
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    if let Some(q) = item.get("quadrature") {
+        if let Some(points) = q.get("points") {
+            let k = root.key("quadrature").key("points");
+            if let Some(table) = points.as_table_like() {
+                for (name, _) in table.iter() {
+                    out.push(field(
+                        k.key(name),
+                        "Quadrature",
+                        &format!("points {name}"),
+                        FieldKind::Integer,
+                        false,
+                    ));
+                }
+            } else if let Some(list) = points.as_array() {
+                for (i, _) in list.iter().enumerate() {
+                    let name = model
+                        .space
+                        .variables
+                        .get(i)
+                        .map_or("?", |v| v.name.as_str());
+                    out.push(field(
+                        k.index(i),
+                        "Quadrature",
+                        &format!("points {name}"),
+                        FieldKind::Integer,
+                        false,
+                    ));
+                }
+            }
+        }
+        if q.get("random").is_some() {
+            out.push(field(
+                root.key("quadrature").key("random"),
+                "Quadrature",
+                "random points",
+                FieldKind::Integer,
+                false,
+            ));
+        }
+    }
+    if let Some(events) = item.get("top_event") {
+        let one = |table: &dyn toml_edit::TableLike, k: KeyPath, out: &mut Vec<Field>| {
+            let name = table
+                .get("name")
+                .and_then(Item::as_str)
+                .unwrap_or("Top Event");
+            if let Some(bounds) = table.get("bounds").and_then(Item::as_table_like) {
+                for (var, _) in bounds.iter() {
+                    for (i, side) in ["lower", "upper"].into_iter().enumerate() {
+                        out.push(field(
+                            k.key("bounds").key(var).index(i),
+                            &format!("Top Event {name}"),
+                            &format!("{var} {side}"),
+                            FieldKind::Real,
+                            false,
+                        ));
+                    }
+                }
+            }
+        };
+        if let Some(t) = events.as_table_like() {
+            one(t, root.key("top_event"), &mut out);
+        } else if let Some(list) = events.as_array_of_tables() {
+            for (i, t) in list.iter().enumerate() {
+                one(t, root.key("top_event").index(i), &mut out);
+            }
+        }
+    }
+    if let Some(a) = item.get("analysis") {
+        let k = root.key("analysis");
+        for (key, kind) in [
+            ("depth", FieldKind::Integer),
+            ("truncation", FieldKind::Probability),
+            ("node_cap", FieldKind::Integer),
+        ] {
+            if a.get(key).is_some() {
+                out.push(field(k.key(key), "Analysis", key, kind, true));
+            }
+        }
+    }
+    out
+}
+
+fn field(key: KeyPath, group: &str, label: &str, kind: FieldKind, live: bool) -> Field {
+    Field {
+        key,
+        group: group.to_string(),
+        label: label.to_string(),
+        kind,
+        live,
+    }
+}
+
+/// The numbers under a table, depth first: plain numbers, expression strings, and array
+/// elements.
+fn numeric_leaves(item: &Item, key: &KeyPath, label: &str, group: &str, out: &mut Vec<Field>) {
+    let join = |name: &str| {
+        if label.is_empty() {
+            name.to_string()
+        } else {
+            format!("{label}.{name}")
+        }
+    };
+    if let Some(table) = item.as_table_like() {
+        for (name, child) in table.iter() {
+            numeric_leaves(child, &key.key(name), &join(name), group, out);
+        }
+        return;
+    }
+    let Some(value) = item.as_value() else { return };
+    match value {
+        Value::Integer(_) => out.push(field(key.clone(), group, label, FieldKind::Integer, false)),
+        Value::Float(_) => out.push(field(key.clone(), group, label, FieldKind::Real, false)),
+        Value::String(s) if crate::scenario::de::parse_expression(s.value()).is_ok() => {
+            out.push(field(key.clone(), group, label, FieldKind::Real, false));
+        }
+        Value::Array(items) => {
+            for (i, v) in items.iter().enumerate() {
+                let k = key.index(i);
+                let l = format!("{label}[{}]", i + 1);
+                match v {
+                    Value::Integer(_) => out.push(field(k, group, &l, FieldKind::Integer, false)),
+                    Value::Float(_) => out.push(field(k, group, &l, FieldKind::Real, false)),
+                    _ => {}
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The item at a key path.
+pub fn get<'a>(doc: &'a DocumentMut, key: &KeyPath) -> Option<&'a Item> {
+    let mut item = doc.as_item();
+    for segment in &key.0 {
+        item = match segment {
+            Segment::Key(k) => item.get(k.as_str())?,
+            Segment::Index(i) => item.get(*i)?,
+        };
+    }
+    Some(item)
+}
+
+/// The text a field shows: the value as written in the file.
+pub fn value_text(doc: &DocumentMut, key: &KeyPath) -> String {
+    match get(doc, key).and_then(Item::as_value) {
+        Some(Value::String(s)) => s.value().to_string(),
+        Some(v) => v.clone().decorated("", "").to_string(),
+        None => String::new(),
+    }
+}
+
+/// The number a field holds.
+pub fn value_number(doc: &DocumentMut, key: &KeyPath) -> Option<f64> {
+    match get(doc, key)?.as_value()? {
+        Value::Integer(i) => Some(*i.value() as f64),
+        Value::Float(f) => Some(*f.value()),
+        Value::String(s) => crate::scenario::de::parse_expression(s.value()).ok(),
+        _ => None,
+    }
+}
+
+/// Replaces the value at a key path, keeping its comments and spacing.
+pub fn set_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(), String> {
+    if get(doc, key).is_none() {
+        return Err(format!("`{key}` is not in the scenario"));
+    }
+    let mut item = doc.as_item_mut();
+    for segment in &key.0 {
+        item = match segment {
+            Segment::Key(k) => item.get_mut(k.as_str()),
+            Segment::Index(i) => item.get_mut(*i),
+        }
+        .ok_or_else(|| format!("`{key}` is not in the scenario"))?;
+    }
+    let old = item
+        .as_value_mut()
+        .ok_or_else(|| format!("`{key}` is a table, not a value"))?;
+    let decor = old.decor().clone();
+    *old = value;
+    *old.decor_mut() = decor;
+    Ok(())
+}
+
+/// Parses what the user typed into a TOML value for a field, or says why it cannot be one.
+pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
+    let t = text.trim();
+    if t.is_empty() {
+        return Err("type a value".into());
+    }
+    match kind {
+        FieldKind::Integer => {
+            let cleaned = t.replace('_', "");
+            cleaned
+                .parse::<i64>()
+                .map(Value::from)
+                .map_err(|_| format!("`{t}` is not a whole number"))
+        }
+        FieldKind::Real | FieldKind::Probability => {
+            // A TOML number keeps its spelling; other forms go in as expressions.
+            if let Ok(v) = t.parse::<Value>()
+                && (v.as_float().is_some() || v.as_integer().is_some())
+            {
+                return Ok(v);
+            }
+            match crate::scenario::de::parse_expression(t) {
+                Ok(x) => {
+                    if t.parse::<f64>().is_ok() {
+                        Ok(float_value(x))
+                    } else {
+                        Ok(Value::from(t.to_string()))
+                    }
+                }
+                Err(e) => Err(e),
+            }
+        }
+    }
+}
+
+/// The value one step up (`up`) or down from `x`.
+pub fn step(kind: FieldKind, x: f64, up: bool) -> Value {
+    match kind {
+        FieldKind::Integer => Value::from(x as i64 + if up { 1 } else { -1 }),
+        FieldKind::Probability => {
+            let next = if x <= 0.0 {
+                if up { 1e-9 } else { 0.0 }
+            } else if up {
+                (x * 10.0).min(1.0)
+            } else {
+                x / 10.0
+            };
+            float_value(round_significant(next, 6))
+        }
+        FieldKind::Real => {
+            let magnitude = if x == 0.0 {
+                0.1
+            } else {
+                10f64.powf(x.abs().log10().floor() - 1.0)
+            };
+            let next = if up { x + magnitude } else { x - magnitude };
+            float_value(round_significant(next, 12))
+        }
+    }
+}
+
+/// A float as a TOML value, written the way a person would: `1e-7`, `0.25`, `20.0`.
+pub fn float_value(x: f64) -> Value {
+    let text = if x != 0.0 && (x.abs() < 1e-4 || x.abs() >= 1e15) {
+        format!("{x:e}")
+    } else if x == x.trunc() {
+        format!("{x:.1}")
+    } else {
+        format!("{x}")
+    };
+    text.parse::<Value>().unwrap_or_else(|_| Value::from(x))
+}
+
+/// Rounds away the noise that repeated steps leave (`0.30000000000000004`).
+fn round_significant(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "# a comment\n[analysis]\ndepth = 2 # steps\ntruncation = 1e-8\n\n[system]\nkind = \"drift\"\nv = { x = \"2/3\" }\n";
+
+    #[test]
+    fn a_value_is_replaced_keeping_comments() {
+        let mut doc: DocumentMut = TEXT.parse().unwrap();
+        let key = KeyPath::root().key("analysis").key("depth");
+        set_value(&mut doc, &key, Value::from(3)).unwrap();
+        let text = doc.to_string();
+        assert!(text.contains("depth = 3 # steps"), "{text}");
+        assert!(text.starts_with("# a comment\n"));
+        assert_eq!(
+            value_text(&doc, &KeyPath::root().key("system").key("v").key("x")),
+            "2/3"
+        );
+        assert!(
+            set_value(
+                &mut doc,
+                &KeyPath::root().key("analysis").key("nope"),
+                Value::from(1)
+            )
+            .is_err()
+        );
+        // Nothing was inserted by the failed lookup.
+        assert!(!doc.to_string().contains("nope"));
+    }
+
+    #[test]
+    fn inputs_parse_by_kind() {
+        assert_eq!(
+            parse_input(FieldKind::Integer, "12").unwrap().as_integer(),
+            Some(12)
+        );
+        assert!(parse_input(FieldKind::Integer, "1.5").is_err());
+        assert_eq!(
+            parse_input(FieldKind::Real, "1e-8").unwrap().as_float(),
+            Some(1e-8)
+        );
+        assert_eq!(
+            parse_input(FieldKind::Real, "-pi/3").unwrap().as_str(),
+            Some("-pi/3")
+        );
+        assert!(parse_input(FieldKind::Real, "abc").is_err());
+        assert!(parse_input(FieldKind::Real, "").is_err());
+    }
+
+    #[test]
+    fn steps_by_kind() {
+        assert_eq!(step(FieldKind::Integer, 5.0, true).as_integer(), Some(6));
+        assert_eq!(
+            step(FieldKind::Probability, 1e-8, true).as_float(),
+            Some(1e-7)
+        );
+        assert_eq!(
+            step(FieldKind::Probability, 1e-8, false).as_float(),
+            Some(1e-9)
+        );
+        assert_eq!(step(FieldKind::Real, 1.3, true).as_float(), Some(1.4));
+        assert_eq!(step(FieldKind::Real, 20.0, false).as_float(), Some(19.0));
+        assert_eq!(step(FieldKind::Real, 0.2, true).as_float(), Some(0.21));
+        assert_eq!(float_value(1e-7).to_string(), "1e-7");
+        assert_eq!(float_value(20.0).to_string(), "20.0");
+        assert_eq!(float_value(0.25).to_string(), "0.25");
+    }
+}

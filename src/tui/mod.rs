@@ -1,0 +1,158 @@
+//! The interactive terminal explorer: edit the scenario, run map builds and the BPA in the
+//! background, browse the sequence tree, see the cell grid and the forward curve. ratatui and
+//! crossterm on std threads and channels: one thread reads the terminal, jobs run on their own
+//! threads, and the main loop draws and hands every event to `App`.
+
+pub mod app;
+pub mod editor;
+pub mod keymap;
+pub mod render;
+pub mod tree;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError, Sender};
+use std::time::Duration;
+
+use crossterm::event::{self, Event, KeyEventKind};
+
+use crate::cli::CliError;
+use crate::scenario;
+use app::{App, AppEvent};
+use editor::ScenarioDocument;
+use keymap::Keymap;
+
+/// Set to make the explorer panic after its first frame: the test that the terminal is
+/// restored on a panic uses it.
+pub const PANIC_TEST_VARIABLE: &str = "CCMT_TEST_PANIC";
+
+/// Where a user keymap is looked for when `--keymap` is not given.
+pub fn user_keymap_path() -> Option<PathBuf> {
+    let base = std::env::var_os("XDG_CONFIG_HOME")
+        .map(PathBuf::from)
+        .filter(|p| p.is_absolute())
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".config")))?;
+    Some(base.join("ccmt").join("keymap.toml"))
+}
+
+/// The keymap: the default, with the user's file merged over it.
+pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, CliError> {
+    let path = match explicit {
+        Some(p) => Some(p.to_path_buf()),
+        None => user_keymap_path().filter(|p| p.exists()),
+    };
+    match path {
+        None => Ok(Keymap::default_keys()),
+        Some(p) => {
+            let text = std::fs::read_to_string(&p).map_err(|e| {
+                CliError::Input(format!("{}: cannot read the keymap: {e}", p.display()))
+            })?;
+            Keymap::with_user_file(&text, &p.display().to_string()).map_err(CliError::Input)
+        }
+    }
+}
+
+/// The scenario the explorer opens: a file, or the embedded default.
+pub fn open_document(
+    path: Option<&Path>,
+) -> Result<(ScenarioDocument, crate::model::Model), CliError> {
+    match path {
+        Some(p) => Ok(ScenarioDocument::open(p)?),
+        None => {
+            let document = ScenarioDocument::from_text(
+                None,
+                scenario::EMBEDDED_DEFAULT_NAME,
+                Path::new("."),
+                scenario::EMBEDDED_DEFAULT,
+            )?;
+            let model = document.model()?;
+            Ok((document, model))
+        }
+    }
+}
+
+/// Runs the explorer until the user quits.
+pub fn run(path: Option<&Path>, keymap_file: Option<&Path>) -> Result<(), CliError> {
+    if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
+        return Err(CliError::Input(
+            "the explorer needs a terminal; for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)".into(),
+        ));
+    }
+    let (document, model) = open_document(path)?;
+    let keymap = load_keymap(keymap_file)?;
+    let (tx, rx) = mpsc::channel();
+    let app = App::new(document, model, keymap, tx.clone());
+    let mut terminal = ratatui::try_init()
+        .map_err(|e| CliError::Failure(format!("cannot set up the terminal: {e}")))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let reader = spawn_reader(tx, Arc::clone(&stop));
+    let result = event_loop(&mut terminal, app, &rx);
+    stop.store(true, Ordering::Relaxed);
+    ratatui::restore();
+    let _ = reader.join();
+    result
+}
+
+fn spawn_reader(tx: Sender<AppEvent>, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        while !stop.load(Ordering::Relaxed) {
+            match event::poll(Duration::from_millis(50)) {
+                Ok(true) => {
+                    let sent = match event::read() {
+                        Ok(Event::Key(k)) if k.kind != KeyEventKind::Release => {
+                            tx.send(AppEvent::Key(k))
+                        }
+                        Ok(Event::Resize(..)) => tx.send(AppEvent::Resize),
+                        Ok(_) => Ok(()),
+                        Err(_) => break,
+                    };
+                    if sent.is_err() {
+                        break;
+                    }
+                }
+                Ok(false) => {}
+                Err(_) => break,
+            }
+        }
+    })
+}
+
+fn event_loop(
+    terminal: &mut ratatui::DefaultTerminal,
+    mut app: App,
+    rx: &mpsc::Receiver<AppEvent>,
+) -> Result<(), CliError> {
+    let theme = render::Theme::from_env();
+    let panic_test = std::env::var_os(PANIC_TEST_VARIABLE).is_some();
+    loop {
+        terminal
+            .draw(|f| render::draw(f, &mut app, theme))
+            .map_err(|e| CliError::Failure(format!("cannot draw: {e}")))?;
+        if panic_test {
+            panic!(
+                "{PANIC_TEST_VARIABLE} is set: a forced panic to test that the terminal is restored"
+            );
+        }
+        // Redraw often while jobs run, for their progress.
+        let timeout = if app.busy() {
+            Duration::from_millis(100)
+        } else {
+            Duration::from_millis(500)
+        };
+        match rx.recv_timeout(timeout) {
+            Ok(event) => app.handle(event),
+            Err(RecvTimeoutError::Timeout) => app.handle(AppEvent::Tick),
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        while let Ok(event) = rx.try_recv() {
+            app.handle(event);
+        }
+        if app.quit {
+            break;
+        }
+    }
+    app.shutdown(Duration::from_millis(200));
+    Ok(())
+}

@@ -1,0 +1,288 @@
+//! The detail pane: the selected node decoded (ranges with units, component states by name,
+//! the controller mode at the cell's centre), its step probability split into `q = h × g`
+//! with the sample counts behind `g` and the component changes behind `h`, the path
+//! probability, and the whole sequence in words. For the Top Event: its cells and the coverage.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Wrap};
+
+use super::{Theme, explain_note, focused};
+use crate::bpa::ROOT;
+use crate::map::Map;
+use crate::model::Model;
+use crate::report::{fmt_probability, fmt_range, step_view};
+use crate::space::{Cell, RegionKind};
+use crate::tui::app::{App, Focus};
+
+const NOTE: &str = "g: the share of the cell's sample points that one step of the simulator carries into the next cell. h: the probability of the component change over the step. Their product q is the step probability; the path probability multiplies the steps up to the Top Event.";
+
+pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
+    let block = theme.block(" Detail ", focused(app, Focus::Detail));
+    let mut inner = block.inner(area);
+    frame.render_widget(block, area);
+    if app.explain {
+        inner = explain_note(frame, theme, inner, NOTE);
+    }
+    let lines = match (&app.analysis, &app.map, app.tree.selected_node()) {
+        (Some(a), Some(map), Some(node)) if node != ROOT => {
+            node_lines(app, &a.tree, map, node, theme)
+        }
+        (Some(a), Some(_), _) => event_lines(app, &a.tree, theme),
+        _ => vec![Line::styled("select a node of the tree", theme.dim())],
+    };
+    frame.render_widget(
+        Paragraph::new(lines)
+            .wrap(Wrap { trim: false })
+            .scroll((app.detail_scroll, 0)),
+        inner,
+    );
+}
+
+fn node_lines<'a>(
+    app: &App,
+    tree: &crate::bpa::Tree,
+    map: &Map,
+    node: u32,
+    theme: Theme,
+) -> Vec<Line<'a>> {
+    let model: &Model = &app.model;
+    let space = map.space();
+    let n = &tree.nodes[node as usize];
+    let cell = map.state_cell(n.state as usize);
+    let view = step_view(space, cell, n.step_probability);
+    let event = &model.top_events[tree.params.event].name;
+    let mut out = vec![Line::from(vec![
+        Span::styled(format!("Cell {}", view.vector_text), theme.title()),
+        Span::raw(format!(
+            "  · {} step{} to {event}",
+            n.depth,
+            if n.depth == 1 { "" } else { "s" }
+        )),
+    ])];
+    for r in &view.ranges {
+        out.push(Line::raw(format!("  {:<12} {}", r.label, fmt_range(r))));
+    }
+    for (m, (_, value)) in space.modes.iter().zip(&view.modes) {
+        out.push(Line::raw(format!("  {:<12} {value}", m.label)));
+    }
+    for (c, (_, state)) in space.components.iter().zip(&view.components) {
+        out.push(Line::raw(format!("  {:<12} {state}", c.label)));
+    }
+    let d = space.describe(cell);
+    if d.kind == RegionKind::Regular {
+        let centre = space.centre(&d.partitions);
+        for (what, value) in model.system.annotate(&centre, &d.modes, &d.components) {
+            out.push(Line::raw(format!("  {what} at the centre: {value}")));
+        }
+    }
+    out.push(Line::raw(""));
+    // The step, split into h and g.
+    let samples = map.samples_per_cell();
+    if n.parent == ROOT {
+        let (arrivals, h_total) = into_event(model, map, cell, tree.params.event);
+        out.push(Line::styled(
+            format!(
+                "Step into {event}: q = {}",
+                fmt_probability(n.step_probability)
+            ),
+            theme.title(),
+        ));
+        out.push(Line::raw(format!(
+            "  g: {arrivals} of {samples} sample points land in {event} regions"
+        )));
+        out.push(Line::raw(format!(
+            "  h: the next configuration is one the event allows with probability {}",
+            fmt_probability(h_total)
+        )));
+    } else {
+        let parent = &tree.nodes[n.parent as usize];
+        let to = map.state_cell(parent.state as usize);
+        let arrivals = map.arrivals(cell, to.region);
+        let g = f64::from(arrivals) / f64::from(samples);
+        let h = model.transitions.probability(cell.config, to.config);
+        out.push(Line::styled(
+            format!(
+                "Step: q = h × g = {} × {} = {}",
+                fmt_probability(h),
+                fmt_probability(g),
+                fmt_probability(n.step_probability)
+            ),
+            theme.title(),
+        ));
+        out.push(Line::raw(format!(
+            "  g = {g:.2}: {arrivals} of {samples} sample points land in the parent cell {}",
+            space.vector(to)
+        )));
+        let before = space.config_states(cell.config);
+        let after = space.config_states(to.config);
+        for (m, c) in space.components.iter().enumerate() {
+            let p = model.components[m]
+                .matrix
+                .get(before[m] as usize, after[m] as usize);
+            let change = if before[m] == after[m] {
+                format!("stays {}", c.values[before[m] as usize])
+            } else {
+                format!(
+                    "{} → {}",
+                    c.values[before[m] as usize], c.values[after[m] as usize]
+                )
+            };
+            out.push(Line::raw(format!(
+                "  h = {}: {} {change}",
+                fmt_probability(p),
+                c.label
+            )));
+        }
+    }
+    out.push(Line::styled(
+        format!("Path probability {}", fmt_probability(n.path_probability)),
+        theme.title(),
+    ));
+    out.push(Line::raw(""));
+    out.push(Line::styled("The sequence", theme.title()));
+    let path = tree.path(node);
+    for (k, &i) in path.iter().enumerate() {
+        let c = map.state_cell(tree.nodes[i as usize].state as usize);
+        let v = step_view(space, c, 0.0);
+        let states: Vec<String> = v.components.iter().map(|(_, s)| s.clone()).collect();
+        let change = if k > 0 {
+            let prev = map.state_cell(tree.nodes[path[k - 1] as usize].state as usize);
+            changes(space, prev, c)
+        } else {
+            String::new()
+        };
+        let ranges: Vec<String> = v
+            .ranges
+            .iter()
+            .filter(|r| {
+                space
+                    .variables
+                    .iter()
+                    .find(|var| var.name == r.name)
+                    .is_some_and(|var| var.cells > 1)
+            })
+            .map(|r| format!("{} {}", r.label, fmt_range(r)))
+            .collect();
+        let lead = if k == 0 {
+            "start in".to_string()
+        } else {
+            format!("step {k}:{change} to")
+        };
+        out.push(Line::raw(format!(
+            "  {lead} {} ({}; {})",
+            v.vector_text,
+            ranges.join(", "),
+            states.join(", ")
+        )));
+    }
+    out.push(Line::raw(format!("  step {}: {event}", path.len())));
+    out
+}
+
+/// Component changes from one cell to the next, in words (" Minor Brake Fault,").
+fn changes(space: &crate::space::CellSpace, from: Cell, to: Cell) -> String {
+    let a = space.config_states(from.config);
+    let b = space.config_states(to.config);
+    let list: Vec<String> = space
+        .components
+        .iter()
+        .enumerate()
+        .filter(|(m, _)| a[*m] != b[*m])
+        .map(|(m, c)| c.values[b[m] as usize].clone())
+        .collect();
+    if list.is_empty() {
+        String::new()
+    } else {
+        format!(" {},", list.join(", "))
+    }
+}
+
+/// Sample points of `cell` that land in regions of the event, and the probability that the
+/// next configuration is one the event allows (summed over those arrivals' configurations).
+fn into_event(model: &Model, map: &Map, cell: Cell, event: usize) -> (u32, f64) {
+    let space = map.space();
+    let e = &model.top_events[event];
+    let Some(i) = map.index_of(cell.region) else {
+        return (0, 0.0);
+    };
+    let row = map.row(i, cell.config);
+    let mut arrivals = 0;
+    let mut h_total: f64 = 0.0;
+    for (&t, &count) in row.targets.iter().zip(row.counts) {
+        let region = map.region(t);
+        let mut any = false;
+        let mut h = 0.0;
+        for step in model.transitions.successors(cell.config) {
+            if e.contains(
+                space,
+                Cell {
+                    region,
+                    config: step.config,
+                },
+            ) {
+                any = true;
+                h += step.probability;
+            }
+        }
+        if any {
+            arrivals += count;
+            h_total = h_total.max(h);
+        }
+    }
+    (arrivals, h_total)
+}
+
+fn event_lines<'a>(app: &App, tree: &crate::bpa::Tree, theme: Theme) -> Vec<Line<'a>> {
+    let e = &app.model.top_events[tree.params.event];
+    let mut out = vec![Line::styled(
+        format!("Top Event: {}", e.name),
+        theme.event(),
+    )];
+    out.push(Line::raw(format!(
+        "  {} regular cells, {} sink cells",
+        e.regular_cell_count(),
+        e.sink_cell_count()
+    )));
+    if let Some(bounds) = &e.bounds {
+        for (v, &(lo, hi)) in app.model.space.variables.iter().zip(bounds) {
+            if lo > v.lower || hi < v.upper {
+                out.push(Line::raw(format!(
+                    "  {} in [{}, {}] {}",
+                    v.label,
+                    crate::report::fmt_number(lo),
+                    crate::report::fmt_number(hi),
+                    v.unit
+                )));
+            }
+        }
+    }
+    out.push(Line::raw(""));
+    out.push(Line::styled("Coverage of the truncation", theme.title()));
+    let c = &tree.coverage;
+    out.push(Line::raw(format!(
+        "  kept {} of {} ({:.4}%)",
+        fmt_probability(c.kept),
+        fmt_probability(c.exact),
+        100.0 * c.fraction()
+    )));
+    for d in &c.per_depth {
+        out.push(Line::raw(format!(
+            "  depth {}: {} nodes, kept {} of {}",
+            d.depth,
+            d.nodes,
+            fmt_probability(d.kept),
+            fmt_probability(d.exact)
+        )));
+    }
+    out.push(Line::raw(format!(
+        "  {} candidates pruned below ε = {}",
+        tree.pruned,
+        fmt_probability(tree.params.truncation)
+    )));
+    if let Some(stop) = &tree.stop {
+        out.push(Line::styled(format!("  {stop}"), theme.warn()));
+    }
+    out
+}

@@ -1,0 +1,83 @@
+//! Popups over the panes: help generated from the live keymap, confirmations, prompts and
+//! messages.
+
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Flex, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Clear, Paragraph, Wrap};
+
+use super::Theme;
+use crate::tui::app::{App, Popup};
+use crate::tui::keymap::Context;
+
+fn centred(area: Rect, width: u16, height: u16) -> Rect {
+    let [v] = Layout::vertical([Constraint::Length(height.min(area.height))])
+        .flex(Flex::Center)
+        .areas(area);
+    let [h] = Layout::horizontal([Constraint::Length(width.min(area.width))])
+        .flex(Flex::Center)
+        .areas(v);
+    h
+}
+
+pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
+    let Some(popup) = &app.popup else { return };
+    match popup {
+        Popup::Help { scroll } => {
+            let mut lines = Vec::new();
+            for context in Context::ALL {
+                lines.push(Line::styled(context.title(), theme.title()));
+                for (keys, what) in app.keymap.help(context) {
+                    lines.push(Line::from(vec![
+                        Span::styled(format!("  {keys:<22}"), theme.key()),
+                        Span::raw(what),
+                    ]));
+                }
+                lines.push(Line::raw(""));
+            }
+            lines.push(Line::styled(
+                "Keys come from assets/keymap.toml; a user keymap (~/.config/ccmt/keymap.toml) replaces them action by action.",
+                theme.dim(),
+            ));
+            let rect = centred(area, 76, area.height.saturating_sub(4));
+            frame.render_widget(Clear, rect);
+            frame.render_widget(
+                Paragraph::new(lines)
+                    .block(theme.block(" Help · Esc closes · j/k scroll ", true))
+                    .wrap(Wrap { trim: false })
+                    .scroll((*scroll, 0)),
+                rect,
+            );
+        }
+        Popup::Confirm { message, .. } => {
+            let rect = centred(area, 64, 5);
+            frame.render_widget(Clear, rect);
+            frame.render_widget(
+                Paragraph::new(message.as_str())
+                    .wrap(Wrap { trim: true })
+                    .block(theme.block(" Confirm · y/n ", true)),
+                rect,
+            );
+        }
+        Popup::Prompt { title, input, .. } => {
+            let rect = centred(area, 70, 3);
+            frame.render_widget(Clear, rect);
+            frame.render_widget(
+                Paragraph::new(format!("{}▏", input.value()))
+                    .block(theme.block(format!(" {title} · Enter · Esc "), true)),
+                rect,
+            );
+        }
+        Popup::Message { title, text } => {
+            let rect = centred(area, 72, 9);
+            frame.render_widget(Clear, rect);
+            frame.render_widget(
+                Paragraph::new(text.as_str())
+                    .wrap(Wrap { trim: true })
+                    .style(theme.error())
+                    .block(theme.block(format!(" {title} · Esc "), true)),
+                rect,
+            );
+        }
+    }
+}

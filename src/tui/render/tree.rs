@@ -1,0 +1,121 @@
+//! The sequence tree pane: the Top Event at the root as in the paper's Figures 7-8, each node
+//! with its cell vector, step probability and path probability. Only the rows in the window
+//! are drawn.
+
+use ratatui::Frame;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+
+use super::{Theme, explain_note, focused};
+use crate::bpa::ROOT;
+use crate::report::{children, fmt_probability};
+use crate::tui::app::{App, Focus};
+
+const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root. Paths below ε are pruned and not shown.";
+
+pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
+    let stale = if app.analysis.is_some() && !app.analysis_is_current() {
+        " · STALE: settings changed"
+    } else {
+        ""
+    };
+    let title = match &app.analysis {
+        Some(a) => format!(
+            " Sequence tree · {} nodes · K={} ε={}{stale} ",
+            a.tree.nodes.len(),
+            a.params.depth,
+            fmt_probability(a.params.truncation)
+        ),
+        None => " Sequence tree ".to_string(),
+    };
+    let block = theme.block(title, focused(app, Focus::Main));
+    let mut inner = block.inner(area);
+    frame.render_widget(block, area);
+    if app.explain {
+        inner = explain_note(frame, theme, inner, NOTE);
+    }
+    let (Some(analysis), Some(map)) = (app.analysis.clone(), app.map.clone()) else {
+        let text = if app.busy() {
+            "working: the tree appears when the map and the BPA are done"
+        } else {
+            "no results yet: press m to build the map"
+        };
+        frame.render_widget(Paragraph::new(text).style(theme.dim()), inner);
+        return;
+    };
+    let tree = &analysis.tree;
+    let space = map.space();
+    let height = inner.height as usize;
+    app.tree_height = height;
+    app.tree.scroll_into_view(height);
+    let matches: std::collections::HashSet<u32> = app
+        .tree
+        .search
+        .as_ref()
+        .map(|s| s.matches.iter().copied().collect())
+        .unwrap_or_default();
+    let event_name = &app.model.top_events[analysis.params.event].name;
+    let mut lines = Vec::with_capacity(height);
+    let rows = app.tree.rows();
+    for (i, row) in rows.iter().enumerate().skip(app.tree.offset).take(height) {
+        let selected = i == app.tree.selected;
+        let mut spans = Vec::new();
+        if row.node == ROOT {
+            spans.push(Span::styled(
+                format!("◆ {event_name} (Top Event)"),
+                theme.event(),
+            ));
+            if tree.nodes.is_empty() {
+                spans.push(Span::styled(
+                    format!(
+                        "  no sequence with probability ≥ {} within {} steps",
+                        fmt_probability(tree.params.truncation),
+                        tree.params.depth
+                    ),
+                    theme.good(),
+                ));
+            }
+        } else {
+            let mut prefix = String::new();
+            for level in 1..row.level {
+                let last = level <= 64 && row.last_mask & (1 << (level - 1)) != 0;
+                prefix.push_str(if last { "   " } else { "│  " });
+            }
+            prefix.push_str(if row.last { "└─" } else { "├─" });
+            let n = &tree.nodes[row.node as usize];
+            let has_children = !children(tree, row.node).is_empty();
+            let marker = if !has_children {
+                "  "
+            } else if app.tree.is_expanded(row.node) {
+                "▾ "
+            } else {
+                "▸ "
+            };
+            spans.push(Span::styled(prefix, theme.dim()));
+            spans.push(Span::raw(marker));
+            let cell = map.state_cell(n.state as usize);
+            let vector = space.vector(cell).to_string();
+            let style = if matches.contains(&row.node) {
+                theme.accent()
+            } else {
+                ratatui::style::Style::default()
+            };
+            spans.push(Span::styled(vector, style));
+            spans.push(Span::raw(format!(
+                "  P={}  path={}",
+                fmt_probability(n.step_probability),
+                fmt_probability(n.path_probability)
+            )));
+            if has_children && !app.tree.is_expanded(row.node) {
+                spans.push(Span::styled(format!("  (+{})", n.child_count), theme.dim()));
+            }
+        }
+        let mut line = Line::from(spans);
+        if selected {
+            line = line.style(theme.selected());
+        }
+        lines.push(line);
+    }
+    frame.render_widget(Paragraph::new(lines), inner);
+}

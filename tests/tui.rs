@@ -1,0 +1,527 @@
+//! The explorer without a terminal: the app driven key by key, its jobs run for real, and the
+//! whole screen rendered to ratatui's `TestBackend`, snapshotted with insta.
+
+use std::path::Path;
+use std::sync::mpsc::{self, Receiver};
+use std::time::{Duration, Instant};
+
+use ccmt::tui::app::{App, AppEvent, Popup, View};
+use ccmt::tui::editor::ScenarioDocument;
+use ccmt::tui::keymap::Keymap;
+use ccmt::tui::render::{self, Theme};
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+const DRIFT: &str = "scenarios/drift-analytic.toml";
+
+fn open(path: &Path) -> (App, Receiver<AppEvent>) {
+    let (tx, rx) = mpsc::channel();
+    let (doc, model) = ScenarioDocument::open(path).unwrap();
+    (App::new(doc, model, Keymap::default_keys(), tx), rx)
+}
+
+/// Handles events until no job runs and none is waiting.
+fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
+    let deadline = Instant::now() + Duration::from_secs(60);
+    loop {
+        match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(e) => app.handle(e),
+            Err(_) if !app.busy() => {
+                app.handle(AppEvent::Tick);
+                if !app.busy() {
+                    return;
+                }
+            }
+            Err(_) => {}
+        }
+        assert!(Instant::now() < deadline, "the jobs did not finish");
+    }
+}
+
+fn key(code: KeyCode) -> AppEvent {
+    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
+}
+
+fn keys(app: &mut App, rx: &Receiver<AppEvent>, text: &str) {
+    for c in text.chars() {
+        app.handle(key(KeyCode::Char(c)));
+        settle(app, rx);
+    }
+}
+
+fn press(app: &mut App, rx: &Receiver<AppEvent>, code: KeyCode) {
+    app.handle(key(code));
+    settle(app, rx);
+}
+
+fn screen(app: &mut App, width: u16, height: u16) -> String {
+    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
+    terminal
+        .draw(|f| render::draw(f, app, Theme { color: false }))
+        .unwrap();
+    let buffer = terminal.backend().buffer().clone();
+    let mut out = String::new();
+    for y in 0..buffer.area.height {
+        let line: String = (0..buffer.area.width)
+            .map(|x| buffer[(x, y)].symbol().to_string())
+            .collect();
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+/// Times and rates change from run to run; the snapshots hide them.
+macro_rules! snapshot {
+    ($name:expr, $text:expr) => {
+        insta::with_settings!({filters => vec![
+            (r"\d+\.\d+ s\b", "[s]"),
+            (r"\d+ samples/s", "[rate]"),
+        ]}, {
+            insta::assert_snapshot!($name, $text);
+        });
+    };
+}
+
+#[test]
+fn start_up_builds_the_map_and_shows_the_tree() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    assert!(app.map_is_current() && app.analysis_is_current());
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("◆ End of track (Top Event)"), "{s}");
+    snapshot!("start_up", s);
+}
+
+#[test]
+fn the_tree_expands_and_the_detail_decodes_the_node() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    // The fourth depth-1 node is [8 1]: Nominal in [7, 8), half its points cross 8 m.
+    keys(&mut app, &rx, "jjj");
+    press(&mut app, &rx, KeyCode::Right);
+    press(&mut app, &rx, KeyCode::Down);
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("▾ [8 1]  P=0.5  path=0.5"), "{s}");
+    assert!(s.contains("Cell [7 1]  · 2 steps to End of track"), "{s}");
+    assert!(s.contains("Position     [6, 7) m"), "{s}");
+    assert!(s.contains("Governor     Nominal"), "{s}");
+    assert!(
+        s.contains("g = 0.50: 2 of 4 sample points land in the parent cell [8 1]"),
+        "{s}"
+    );
+    assert!(s.contains("h = 0.9989: Governor stays Nominal"), "{s}");
+    snapshot!("tree_and_detail", s);
+}
+
+#[test]
+fn editing_truncation_reruns_the_bpa_without_rebuilding_the_map() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let builds = app.counters;
+    let samples = app.map.as_ref().unwrap().stats.samples;
+    let before = app.analysis.as_ref().unwrap().tree.nodes.len();
+    // To the editor, last field (truncation), a decade up twice: 1e-9 → 1e-7.
+    app.perform(ccmt::tui::keymap::Action::FocusPrev);
+    keys(&mut app, &rx, "Gll");
+    assert_eq!(app.model.analysis.truncation, 1e-7);
+    assert_eq!(app.counters.map_builds, builds.map_builds, "no map rebuild");
+    assert_eq!(app.counters.map_resumes, builds.map_resumes);
+    assert_eq!(app.counters.analyses, builds.analyses + 2);
+    assert_eq!(
+        app.map.as_ref().unwrap().stats.samples,
+        samples,
+        "the simulator did not run"
+    );
+    let after = app.analysis.as_ref().unwrap().tree.nodes.len();
+    assert!(after < before, "{after} nodes after, {before} before");
+    assert!(app.analysis_is_current());
+    assert!(app.document.is_dirty());
+    assert!(app.document.text().contains("truncation = 1e-7"));
+}
+
+#[test]
+fn editing_a_failure_probability_is_live_too() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let builds = app.counters.map_builds;
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.label == "P Nominal → Degraded")
+        .unwrap();
+    app.editor.selected = field;
+    app.perform(ccmt::tui::keymap::Action::FocusPrev);
+    keys(&mut app, &rx, "h");
+    assert_eq!(app.counters.map_builds, builds);
+    let h = &app.model.components[0].matrix;
+    assert_eq!(h.get(0, 1), 1e-4);
+    assert!(app.analysis_is_current());
+}
+
+#[test]
+fn a_new_reachable_configuration_resumes_the_map() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let cells = app.map.as_ref().unwrap().stats.cells_mapped;
+    // Degraded → Nominal (a repair) was impossible; making it possible reaches no new cell
+    // configuration here, so the resumed build simulates nothing new.
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.label == "P Degraded → Nominal")
+        .unwrap();
+    app.editor.selected = field;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    app.handle(key(KeyCode::Enter));
+    for _ in 0..3 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    keys(&mut app, &rx, "1e-3");
+    // The row no longer sums to 1 unless "rest" absorbs it: it does ([0, "rest", 1e-3]).
+    press(&mut app, &rx, KeyCode::Enter);
+    assert!(
+        app.editor.editing.is_none(),
+        "{:?}",
+        app.editor.editing.as_ref().map(|e| &e.problem)
+    );
+    assert_eq!(app.counters.map_resumes, 1);
+    assert_eq!(app.counters.map_builds, 1);
+    assert!(app.map_is_current());
+    assert_eq!(app.map.as_ref().unwrap().stats.cells_mapped, cells);
+    assert!(app.analysis_is_current());
+}
+
+#[test]
+fn a_bad_value_is_explained_and_never_accepted() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let before = app.document.text();
+    let upper = app.fields.iter().position(|f| f.label == "upper").unwrap();
+    app.editor.selected = upper;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    app.handle(key(KeyCode::Enter));
+    for _ in 0..4 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    keys(&mut app, &rx, "-5");
+    let problem = app
+        .editor
+        .editing
+        .as_ref()
+        .unwrap()
+        .problem
+        .clone()
+        .unwrap();
+    assert!(
+        problem.contains("upper (-5) must be greater than lower (0)"),
+        "{problem}"
+    );
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("✗ `variables[1].upper`:"), "{s}");
+    snapshot!("editor_bad_value", s);
+    press(&mut app, &rx, KeyCode::Enter);
+    assert!(
+        app.editor.editing.is_some(),
+        "Enter keeps the editor open on a bad value"
+    );
+    press(&mut app, &rx, KeyCode::Esc);
+    assert_eq!(app.document.text(), before, "nothing changed");
+    // Text that is not a number at all.
+    app.handle(key(KeyCode::Enter));
+    keys(&mut app, &rx, "x");
+    let problem = app
+        .editor
+        .editing
+        .as_ref()
+        .unwrap()
+        .problem
+        .clone()
+        .unwrap();
+    assert!(problem.contains("is not a number"), "{problem}");
+}
+
+#[test]
+fn a_threshold_edit_marks_the_map_stale() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    app.auto_rebuild = false;
+    let velocity = app
+        .fields
+        .iter()
+        .position(|f| f.label == "velocity.x")
+        .unwrap();
+    app.editor.selected = velocity;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    keys(&mut app, &rx, "l");
+    assert!(!app.map_is_current());
+    assert!(!app.analysis_is_current());
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("map STALE"), "{s}");
+    assert!(s.contains("results STALE"), "{s}");
+    assert!(s.contains("STALE: settings changed"), "{s}");
+    // With auto-rebuild on, the map is rebuilt and the results are current again.
+    let builds = app.counters.map_builds;
+    app.perform(ccmt::tui::keymap::Action::ToggleAutoRebuild);
+    settle(&mut app, &rx);
+    assert_eq!(app.counters.map_builds, builds + 1);
+    assert!(app.map_is_current() && app.analysis_is_current());
+}
+
+/// A scenario whose map takes long enough to cancel.
+fn slow_scenario(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(DRIFT)
+        .unwrap()
+        .replace("cells = 10", "cells = 2000000")
+        .replace("points = { x = 4 }", "random = 256\nseed = 3")
+        .replace("[initial]", "[map]\nextent = \"full\"\n\n[initial]");
+    let path = dir.join("slow.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn cancel_stops_a_job_and_the_screen_shows_it_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, rx) = open(&slow_scenario(dir.path()));
+    std::thread::sleep(Duration::from_millis(300));
+    app.handle(AppEvent::Tick);
+    assert!(app.busy());
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("map build"), "{s}");
+    assert!(s.contains("cells ·"), "{s}");
+    insta::with_settings!({filters => vec![
+        (r"(?m)^ map build .*$", " map build [bar, cells, rate, elapsed, ETA]"),
+        (r"/\S*/slow\.toml", "[dir]/slow.toml"),
+    ]}, {
+        insta::assert_snapshot!("running_job", s);
+    });
+    let started = Instant::now();
+    app.handle(key(KeyCode::Char('c')));
+    settle(&mut app, &rx);
+    assert!(started.elapsed() < Duration::from_secs(5));
+    assert!(!app.busy());
+    assert_eq!(app.status, "map build cancelled");
+    assert!(app.map.is_none());
+}
+
+#[test]
+fn quitting_during_a_job_ends_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, rx) = open(&slow_scenario(dir.path()));
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(app.busy());
+    app.handle(key(KeyCode::Char('q')));
+    assert!(app.quit, "no unsaved edits: q quits at once");
+    assert!(app.shutdown(Duration::from_millis(2000)), "the job ended");
+    assert!(!app.busy());
+    drop(rx);
+}
+
+#[test]
+fn quitting_with_unsaved_edits_asks_first() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    app.focus = ccmt::tui::app::Focus::Editor;
+    keys(&mut app, &rx, "Gl");
+    keys(&mut app, &rx, "q");
+    assert!(!app.quit);
+    assert!(matches!(app.popup, Some(Popup::Confirm { .. })));
+    keys(&mut app, &rx, "n");
+    assert!(!app.quit && app.popup.is_none());
+    keys(&mut app, &rx, "q");
+    keys(&mut app, &rx, "y");
+    assert!(app.quit);
+}
+
+#[test]
+fn saving_is_atomic_and_asks_before_overwriting_a_changed_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cart.toml");
+    std::fs::copy(DRIFT, &path).unwrap();
+    let (mut app, rx) = open(&path);
+    settle(&mut app, &rx);
+    app.focus = ccmt::tui::app::Focus::Editor;
+    keys(&mut app, &rx, "Gl");
+    keys(&mut app, &rx, "w");
+    let saved = std::fs::read_to_string(&path).unwrap();
+    assert!(saved.contains("truncation = 1e-8"), "{saved}");
+    assert!(
+        saved.starts_with("# An analytic scenario"),
+        "comments are kept"
+    );
+    assert!(!app.document.is_dirty());
+    // The saved file reads back as the same scenario.
+    let (reread, _) = ScenarioDocument::open(&path).unwrap();
+    assert_eq!(reread.text(), app.document.text());
+    // Someone else changes the file; the next save asks, and "n" leaves their version.
+    std::fs::write(&path, saved.replace("depth = 6", "depth = 5")).unwrap();
+    keys(&mut app, &rx, "l");
+    keys(&mut app, &rx, "w");
+    assert!(
+        matches!(app.popup, Some(Popup::Confirm { .. })),
+        "{:?}",
+        app.popup
+    );
+    keys(&mut app, &rx, "n");
+    assert!(
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("depth = 5")
+    );
+    keys(&mut app, &rx, "w");
+    keys(&mut app, &rx, "y");
+    let now = std::fs::read_to_string(&path).unwrap();
+    assert!(
+        now.contains("depth = 6") && now.contains("truncation = 1e-7"),
+        "{now}"
+    );
+    // No temporary files are left beside it.
+    assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+}
+
+#[test]
+fn export_writes_the_tree() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let out = dir.path().join("tree.csv");
+    keys(&mut app, &rx, "e");
+    let Some(Popup::Prompt { .. }) = &app.popup else {
+        panic!("a prompt for the file name")
+    };
+    // Replace the proposed name.
+    for _ in 0..40 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    keys(&mut app, &rx, out.to_str().unwrap());
+    press(&mut app, &rx, KeyCode::Enter);
+    let csv = std::fs::read_to_string(&out).unwrap();
+    assert!(csv.starts_with("rank,path_probability"));
+    assert_eq!(
+        csv.lines().count(),
+        1 + app.analysis.as_ref().unwrap().tree.nodes.len()
+    );
+}
+
+#[test]
+fn search_finds_cells_and_states() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    keys(&mut app, &rx, "/");
+    keys(&mut app, &rx, "[3 1]");
+    press(&mut app, &rx, KeyCode::Enter);
+    assert!(
+        app.status.ends_with("nodes match `[3 1]`"),
+        "{}",
+        app.status
+    );
+    let node = app.tree.selected_node().unwrap();
+    let a = app.analysis.clone().unwrap();
+    let map = app.map.clone().unwrap();
+    let cell = map.state_cell(a.tree.nodes[node as usize].state as usize);
+    assert_eq!(map.space().vector(cell).to_string(), "[3 1]");
+    keys(&mut app, &rx, "/");
+    keys(&mut app, &rx, "failed");
+    press(&mut app, &rx, KeyCode::Enter);
+    let node = app.tree.selected_node().unwrap();
+    let cell = map.state_cell(a.tree.nodes[node as usize].state as usize);
+    assert_eq!(cell.config.0, 2, "a Failed cell");
+}
+
+#[test]
+fn tree_moves_parent_sibling_and_sort() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let a = app.analysis.clone().unwrap();
+    keys(&mut app, &rx, "l");
+    let first = app.tree.selected_node().unwrap();
+    keys(&mut app, &rx, "l");
+    // Into the first child.
+    let child = app.tree.selected_node().unwrap();
+    assert_eq!(a.tree.nodes[child as usize].parent, first);
+    keys(&mut app, &rx, "J");
+    let sibling = app.tree.selected_node().unwrap();
+    assert_eq!(a.tree.nodes[sibling as usize].parent, first);
+    assert_ne!(sibling, child);
+    keys(&mut app, &rx, "K");
+    assert_eq!(app.tree.selected_node(), Some(child));
+    keys(&mut app, &rx, "p");
+    assert_eq!(app.tree.selected_node(), Some(first));
+    keys(&mut app, &rx, "h");
+    keys(&mut app, &rx, "s");
+    assert!(app.status.contains("sorted by cell"));
+    keys(&mut app, &rx, "g");
+    assert_eq!(app.tree.selected, 0);
+}
+
+#[test]
+fn grid_chart_help_and_small_terminal() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    keys(&mut app, &rx, "2");
+    assert_eq!(app.view, View::Grid);
+    let s = screen(&mut app, 120, 36);
+    assert!(
+        s.contains("Cell grid · Position across, configuration down"),
+        "{s}"
+    );
+    snapshot!("grid", s);
+    keys(&mut app, &rx, "3");
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("P(End of track by step k)"), "{s}");
+    keys(&mut app, &rx, "?");
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("Help"), "{s}");
+    snapshot!("help", s);
+    press(&mut app, &rx, KeyCode::Esc);
+    assert!(app.popup.is_none());
+    let s = screen(&mut app, 60, 20);
+    assert!(
+        s.contains("The terminal is 60×20; ccmt needs at least 80×24."),
+        "{s}"
+    );
+    snapshot!("too_small", s);
+}
+
+#[test]
+fn the_help_lists_every_key_of_the_live_keymap() {
+    let (tx, _rx) = mpsc::channel();
+    let (doc, model) = ScenarioDocument::open(Path::new(DRIFT)).unwrap();
+    let keymap = Keymap::with_user_file("[global]\nhelp = [\"f1\"]\n", "test").unwrap();
+    let mut app = App::new(doc, model, keymap, tx);
+    app.handle(key(KeyCode::F(1)));
+    let s = screen(&mut app, 120, 60);
+    assert!(s.contains("F1"), "{s}");
+    assert!(s.contains("this help"), "{s}");
+    app.shutdown(Duration::from_secs(5));
+}
+
+#[test]
+fn selection_is_reverse_video_not_colour_alone() {
+    let (mut app, rx) = open(Path::new(DRIFT));
+    settle(&mut app, &rx);
+    let mut terminal = Terminal::new(TestBackend::new(120, 36)).unwrap();
+    terminal
+        .draw(|f| render::draw(f, &mut app, Theme { color: false }))
+        .unwrap();
+    let buffer = terminal.backend().buffer();
+    // The selected row is the first depth-1 node, row 3 of the screen.
+    let reversed = (0..120u16).any(|x| {
+        buffer[(x, 3)]
+            .modifier
+            .contains(ratatui::style::Modifier::REVERSED)
+    });
+    assert!(reversed);
+    // And no cell has a colour under NO_COLOR.
+    for y in 0..36u16 {
+        for x in 0..120u16 {
+            assert_eq!(
+                buffer[(x, y)].fg,
+                ratatui::style::Color::Reset,
+                "({x}, {y})"
+            );
+        }
+    }
+}

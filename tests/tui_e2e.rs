@@ -1,0 +1,25 @@
+//! The explorer end to end under tmux: `tests/e2e/tui.sh` drives the real binary as a person
+//! would. It needs tmux, which `.ci/run` installs.
+
+use std::process::Command;
+
+#[test]
+fn the_explorer_works_under_a_real_terminal() {
+    let tmux = Command::new("tmux").arg("-V").output();
+    assert!(
+        tmux.is_ok_and(|o| o.status.success()),
+        "tmux is needed for this test (Debian package tmux; .ci/run installs it)"
+    );
+    let out = Command::new("bash")
+        .arg("tests/e2e/tui.sh")
+        .arg(env!("CARGO_BIN_EXE_ccmt"))
+        .output()
+        .unwrap();
+    let text = format!(
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("all explorer checks passed"), "{text}");
+}
