@@ -3,6 +3,7 @@
 //! Exit status 0 on success, 2 for invalid input, 1 for any other failure.
 
 use std::io::{IsTerminal, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
@@ -130,6 +131,9 @@ pub enum CliError {
     /// Anything else: exit status 1.
     #[error("{0}")]
     Failure(String),
+    /// Ctrl-C or SIGTERM: exit status 130, nothing written.
+    #[error("interrupted; nothing was written")]
+    Interrupted,
 }
 
 impl CliError {
@@ -137,8 +141,24 @@ impl CliError {
         match self {
             CliError::Input(_) => 2,
             CliError::Failure(_) => 1,
+            CliError::Interrupted => 130,
         }
     }
+}
+
+/// Set by Ctrl-C (SIGINT) or SIGTERM; every long computation of a command watches it.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Routes SIGINT and SIGTERM to `INTERRUPTED` (once per process).
+pub fn catch_interrupts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    });
+}
+
+fn interrupted() -> bool {
+    INTERRUPTED.load(Ordering::SeqCst)
 }
 
 impl From<scenario::ScenarioError> for CliError {
@@ -179,6 +199,9 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         Some(pool) => pool.install(work),
         None => work(),
     }?;
+    if interrupted() {
+        return Err(CliError::Interrupted);
+    }
     emit(stdout, report.output.as_deref(), &report.text)?;
     report.outcome
 }
@@ -230,7 +253,10 @@ fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
             let map = build(&model, progress)?;
             let chain = Chain::new(&map, &model.transitions, &model.top_events)
                 .map_err(|e| CliError::Failure(e.to_string()))?;
-            let tree = bpa::search(&chain, params, None);
+            let tree = bpa::search(&chain, params, Some(&INTERRUPTED));
+            if interrupted() {
+                return Err(CliError::Interrupted);
+            }
             let top = top.unwrap_or(if format == RunFormat::Text { 25 } else { 0 });
             let ctx = RunContext {
                 model: &model,
@@ -273,7 +299,10 @@ fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
             let map = build(&model, progress)?;
             let chain = Chain::new(&map, &model.transitions, &model.top_events)
                 .map_err(|e| CliError::Failure(e.to_string()))?;
-            let evolution = chain.forward(&model.initial, steps);
+            let evolution = chain.forward_until(&model.initial, steps, Some(&INTERRUPTED));
+            if interrupted() {
+                return Err(CliError::Interrupted);
+            }
             let ctx = ForwardContext {
                 scenario: &model.name,
                 top_events: model.top_events.iter().map(|t| t.name.clone()).collect(),
@@ -373,7 +402,7 @@ fn build(model: &Model, progress: bool) -> Result<Map, CliError> {
         }
     };
     let control = BuildControl {
-        cancel: None,
+        cancel: Some(&INTERRUPTED),
         progress: Some(&report),
         max_cells: None,
     };
@@ -381,7 +410,10 @@ fn build(model: &Model, progress: bool) -> Result<Map, CliError> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    result.map_err(|e| CliError::Failure(e.to_string()))
+    result.map_err(|e| match e {
+        crate::map::MapError::Cancelled => CliError::Interrupted,
+        e => CliError::Failure(e.to_string()),
+    })
 }
 
 fn pretty(value: &serde_json::Value) -> String {

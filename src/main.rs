@@ -4,6 +4,7 @@ use clap::Parser;
 
 fn main() {
     let cli = ccmt::cli::Cli::parse();
+    ccmt::cli::catch_interrupts();
     let mut stdout = std::io::stdout().lock();
     if let Err(e) = ccmt::cli::run(cli, &mut stdout) {
         eprintln!("error: {e}");

@@ -242,11 +242,24 @@ impl<'a> Chain<'a> {
 
     /// Forward evolution for `steps` steps, with the probabilities at `k = 0 ..= steps`.
     pub fn forward(&self, initial: &[(Cell, f64)], steps: usize) -> Vec<ForwardStep> {
+        self.forward_until(initial, steps, None)
+    }
+
+    /// Forward evolution that stops early (with the steps done so far) once `cancel` is set.
+    pub fn forward_until(
+        &self,
+        initial: &[(Cell, f64)],
+        steps: usize,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Vec<ForwardStep> {
         let mut p = self.distribution(initial);
         let mut next = vec![0.0; p.len()];
         let mut out = Vec::with_capacity(steps + 1);
         out.push(self.summarize(0, &p));
         for k in 1..=steps {
+            if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+                break;
+            }
             self.forward_step(&p, &mut next);
             std::mem::swap(&mut p, &mut next);
             out.push(self.summarize(k, &p));

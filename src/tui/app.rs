@@ -27,6 +27,9 @@ use crate::model::Model;
 /// Steps of forward evolution behind the chart.
 pub const FORWARD_STEPS: usize = 30;
 
+/// Largest tree whose nodes can all be expanded at once.
+pub const EXPAND_ALL_LIMIT: usize = 1_000_000;
+
 /// What the main loop feeds the app.
 #[derive(Debug)]
 pub enum AppEvent {
@@ -574,6 +577,14 @@ impl App {
             Expand => self.tree.expand(tree, &map),
             Collapse => self.tree.collapse(tree, &map),
             Toggle => self.tree.toggle(tree, &map),
+            ToggleAll => {
+                if !self.tree.toggle_all(tree, &map, EXPAND_ALL_LIMIT) {
+                    self.status = format!(
+                        "the tree has {} nodes; expanding all is limited to {EXPAND_ALL_LIMIT}",
+                        tree.nodes.len()
+                    );
+                }
+            }
             Parent => self.tree.parent(tree),
             NextSibling => self.tree.sibling(tree, &map, true),
             PrevSibling => self.tree.sibling(tree, &map, false),

@@ -106,6 +106,7 @@ actions! {
     Expand => "expand", Tree, "expand, or go to the first child";
     Collapse => "collapse", Tree, "collapse, or go to the parent";
     Toggle => "toggle", Tree, "expand or collapse";
+    ToggleAll => "toggle_all", Tree, "expand every node, or close them all";
     Parent => "parent", Tree, "go to the parent";
     NextSibling => "next_sibling", Tree, "next sibling";
     PrevSibling => "prev_sibling", Tree, "previous sibling";

@@ -149,10 +149,14 @@ fn event_loop(
         while let Ok(event) = rx.try_recv() {
             app.handle(event);
         }
-        if app.quit {
+        // SIGTERM (or SIGINT from outside the terminal) ends the explorer at once.
+        if app.quit || crate::cli::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
     }
     app.shutdown(Duration::from_millis(200));
+    if crate::cli::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(CliError::Interrupted);
+    }
     Ok(())
 }

@@ -235,6 +235,24 @@ impl TreeView {
         }
     }
 
+    /// Expands every node with children, or, when that is already so, closes them all.
+    /// Returns false (and does nothing) for trees larger than `limit` nodes.
+    pub fn toggle_all(&mut self, tree: &Tree, map: &Map, limit: usize) -> bool {
+        if tree.nodes.len() > limit {
+            return false;
+        }
+        let with_children: Vec<u32> = (0..tree.nodes.len() as u32)
+            .filter(|&i| tree.nodes[i as usize].child_count > 0)
+            .collect();
+        if with_children.iter().all(|i| self.expanded.contains(i)) {
+            self.expanded.clear();
+        } else {
+            self.expanded.extend(with_children);
+        }
+        self.rebuild(tree, map);
+        true
+    }
+
     pub fn set_sort(&mut self, sort: SortOrder, tree: &Tree, map: &Map) {
         self.sort = sort;
         self.rebuild(tree, map);

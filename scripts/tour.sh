@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Captures the screens of the README's tour from the real binary under tmux, so that the
+# pictures stay true: `scripts/tour.sh` writes docs/tour/*.txt. Needs tmux.
+set -eu
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+cargo build --release --quiet
+bin=$root/target/release/ccmt
+out=$root/docs/tour
+mkdir -p "$out"
+. "$root/../shared/tools/tui-drive.sh"
+
+capture() { tui_screen | sed -e 's/[[:space:]]*$//' > "$out/$1.txt"; echo "wrote docs/tour/$1.txt"; }
+
+tui_start 140 44 env NO_COLOR=1 "$bin"
+tui_wait 'results current' 60
+capture 1-start
+# The first sequence of the tree, opened, with its detail.
+tui_keys j l j
+sleep 0.3
+capture 2-tree-and-detail
+tui_keys 2
+sleep 0.3
+capture 3-grid
+tui_keys 3
+sleep 0.3
+capture 4-chart
+tui_keys 1 BTab G l
+tui_wait 'results current' 30
+sleep 0.3
+capture 5-truncation-edited
+tui_keys '?'
+sleep 0.3
+capture 6-help
+tui_keys Escape q y
