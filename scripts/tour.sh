@@ -33,3 +33,17 @@ tui_keys '?'
 sleep 0.3
 capture 6-help
 tui_keys Escape q y
+
+# The README shows the top of the opened-node screen between its tour markers.
+python3 - "$root/README.md" "$out/2-tree-and-detail.txt" <<'PY'
+import sys
+readme, capture = sys.argv[1], sys.argv[2]
+text = open(readme, encoding="utf-8").read()
+lines = open(capture, encoding="utf-8").read().splitlines()[:22]
+begin = text.index("<!-- tour:begin")
+begin = text.index("\n", begin) + 1
+end = text.index("<!-- tour:end -->")
+text = text[:begin] + "```\n" + "\n".join(lines) + "\n```\n" + text[end:]
+open(readme, "w", encoding="utf-8").write(text)
+print("updated the README's excerpt")
+PY

@@ -3,8 +3,8 @@
 //! Exit status 0 on success, 2 for invalid input, 1 for any other failure.
 
 use std::io::{IsTerminal, Write};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use clap::{Parser, Subcommand, ValueEnum};
@@ -168,7 +168,7 @@ impl From<scenario::ScenarioError> for CliError {
 }
 
 /// Runs a parsed command line. Output goes to `stdout`; progress and warnings to stderr.
-pub fn run(cli: Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
+pub fn run(cli: Cli) -> Result<(), CliError> {
     let pool = match cli.threads {
         Some(0) => return Err(CliError::Input("--threads must be at least 1".into())),
         Some(n) => Some(
@@ -180,56 +180,39 @@ pub fn run(cli: Cli, stdout: &mut dyn Write) -> Result<(), CliError> {
         None => None,
     };
     let progress = !cli.quiet && std::io::stderr().is_terminal();
-    let command = cli.command.unwrap_or(Command::Tui {
-        scenario: None,
-        keymap: None,
-    });
-    if let Command::Tui { scenario, keymap } = &command {
-        // The explorer's jobs run on their own threads and use the global pool, so the thread
-        // count is set there.
-        if let Some(n) = cli.threads {
-            let _ = rayon::ThreadPoolBuilder::new()
-                .num_threads(n)
-                .build_global();
+    let command = match cli.command {
+        None => {
+            return crate::tui::run(None, None);
         }
-        return crate::tui::run(scenario.as_deref(), keymap.as_deref());
-    }
+        Some(Command::Tui { scenario, keymap }) => {
+            // The explorer's jobs run on their own threads and use the global pool, so the
+            // thread count is set there.
+            if let Some(n) = cli.threads {
+                let _ = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global();
+            }
+            return crate::tui::run(scenario.as_deref(), keymap.as_deref());
+        }
+        Some(command) => command,
+    };
     let work = || execute(command, progress);
-    let report = match pool {
+    match pool {
         Some(pool) => pool.install(work),
         None => work(),
-    }?;
-    if interrupted() {
-        return Err(CliError::Interrupted);
-    }
-    emit(stdout, report.output.as_deref(), &report.text)?;
-    report.outcome
-}
-
-/// What a command produced: the text, where it goes, and how the command ended (a search
-/// stopped at its node cap still writes what it found, then fails).
-struct Report {
-    text: String,
-    output: Option<PathBuf>,
-    outcome: Result<(), CliError>,
-}
-
-impl Report {
-    fn to_stdout(text: String) -> Self {
-        Self {
-            text,
-            output: None,
-            outcome: Ok(()),
-        }
     }
 }
 
-fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
+/// Runs a headless command: computes, then writes its report (only once the work is done, so
+/// an interrupted run writes nothing).
+fn execute(command: Command, progress: bool) -> Result<(), CliError> {
     match command {
-        Command::Tui { .. } => unreachable!("the explorer is started before"),
+        Command::Tui { .. } => Err(CliError::Failure(
+            "the explorer is not a headless command".into(),
+        )),
         Command::Check { scenario } => {
             let model = scenario::load(&scenario)?;
-            Ok(Report::to_stdout(check_text(&model)))
+            write_out(None, &mut |w| w.write_all(check_text(&model).as_bytes()))
         }
         Command::Map { scenario, format } => {
             let model = scenario::load(&scenario)?;
@@ -238,7 +221,7 @@ fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
                 MapFormat::Text => map_text(&model, &map),
                 MapFormat::Json => pretty(&map_json(&model, &map)),
             };
-            Ok(Report::to_stdout(text))
+            write_out(None, &mut |w| w.write_all(text.as_bytes()))
         }
         Command::Run {
             scenario,
@@ -265,24 +248,21 @@ fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
                 top,
                 tree_nodes,
             };
-            let text = match format {
-                RunFormat::Text => report::text::run(&ctx),
-                RunFormat::Json => pretty(&report::json::run(&ctx)),
-                RunFormat::Csv => report::csv::run(&ctx)
-                    .map_err(|e| CliError::Failure(format!("cannot write CSV: {e}")))?,
-                RunFormat::Dot => report::dot::run(&ctx),
+            let format = match format {
+                RunFormat::Text => report::RunFormat::Text,
+                RunFormat::Json => report::RunFormat::Json,
+                RunFormat::Csv => report::RunFormat::Csv,
+                RunFormat::Dot => report::RunFormat::Dot,
             };
-            let outcome = match &tree.stop {
+            write_out(output.as_deref(), &mut |w| {
+                report::write_run(&ctx, format, w)
+            })?;
+            match &tree.stop {
                 None => Ok(()),
                 Some(stop) => Err(CliError::Failure(format!(
                     "{stop}; the report holds what was found"
                 ))),
-            };
-            Ok(Report {
-                text,
-                output,
-                outcome,
-            })
+            }
         }
         Command::Forward {
             scenario,
@@ -318,11 +298,7 @@ fn execute(command: Command, progress: bool) -> Result<Report, CliError> {
                 TableFormat::Csv => report::forward::csv(&ctx)
                     .map_err(|e| CliError::Failure(format!("cannot write CSV: {e}")))?,
             };
-            Ok(Report {
-                text,
-                output,
-                outcome: Ok(()),
-            })
+            write_out(output.as_deref(), &mut |w| w.write_all(text.as_bytes()))
         }
     }
 }
@@ -423,22 +399,27 @@ fn pretty(value: &serde_json::Value) -> String {
 }
 
 /// Writes to stdout, or atomically to a file: a temporary file in the same directory, then a
-/// rename, so a reader never sees half a report.
-fn emit(stdout: &mut dyn Write, output: Option<&Path>, text: &str) -> Result<(), CliError> {
+/// rename, so a reader never sees half a report and a failure leaves the old file as it was.
+fn write_out(
+    output: Option<&Path>,
+    fill: &mut dyn FnMut(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<(), CliError> {
     match output {
-        None => stdout
-            .write_all(text.as_bytes())
-            .and_then(|()| stdout.flush())
-            .or_else(|e| {
-                // A closed pipe (`ccmt run … | head`) is not a failure of ccmt.
-                if e.kind() == std::io::ErrorKind::BrokenPipe {
-                    Ok(())
-                } else {
-                    Err(e)
-                }
-            })
-            .map_err(|e| CliError::Failure(format!("cannot write the output: {e}"))),
-        Some(path) => crate::fsutil::write_atomic(path, text.as_bytes())
+        None => {
+            let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+            fill(&mut out)
+                .and_then(|()| out.flush())
+                .or_else(|e| {
+                    // A closed pipe (`ccmt run … | head`) is not a failure of ccmt.
+                    if e.kind() == std::io::ErrorKind::BrokenPipe {
+                        Ok(())
+                    } else {
+                        Err(e)
+                    }
+                })
+                .map_err(|e| CliError::Failure(format!("cannot write the output: {e}")))
+        }
+        Some(path) => crate::fsutil::write_atomic_with(path, |w| fill(w))
             .map_err(|e| CliError::Failure(format!("cannot write {}: {e}", path.display()))),
     }
 }

@@ -5,8 +5,7 @@ use clap::Parser;
 fn main() {
     let cli = ccmt::cli::Cli::parse();
     ccmt::cli::catch_interrupts();
-    let mut stdout = std::io::stdout().lock();
-    if let Err(e) = ccmt::cli::run(cli, &mut stdout) {
+    if let Err(e) = ccmt::cli::run(cli) {
         eprintln!("error: {e}");
         std::process::exit(e.exit_code());
     }

@@ -43,7 +43,9 @@ impl Variable {
         } else if k >= self.cells {
             self.upper
         } else {
-            self.lower + (self.upper - self.lower) * (f64::from(k) / f64::from(self.cells))
+            // Multiply before dividing: 600 · 123 / 150 is 492 exactly, where 600 · (123 / 150)
+            // is 491.99999999999994.
+            self.lower + (self.upper - self.lower) * f64::from(k) / f64::from(self.cells)
         }
     }
 

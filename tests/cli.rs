@@ -282,6 +282,21 @@ fn output_goes_to_a_file_atomically() {
     assert_eq!(v["scenario"], "Drifting cart (analytic)");
     // Only the report is left in the directory: no temporary file.
     assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    // A replaced file keeps its permissions (not the temporary file's 0600).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&path, std::fs::Permissions::from_mode(0o640)).unwrap();
+        let out = ccmt()
+            .args(["run", DRIFT, "--format", "csv", "--output"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640);
+        assert!(std::fs::read_to_string(&path).unwrap().starts_with("rank,"));
+    }
 }
 
 #[test]

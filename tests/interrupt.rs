@@ -29,7 +29,10 @@ fn interrupt_with(signal: &str) {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(800));
-    assert!(child.try_wait().unwrap().is_none(), "still building the map");
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "still building the map"
+    );
     let sent = Instant::now();
     let status = Command::new("kill")
         .args([signal, &child.id().to_string()])
@@ -41,7 +44,10 @@ fn interrupt_with(signal: &str) {
     assert_eq!(exit.code(), Some(130), "{signal}");
     // A batch of 64 points is the unit of work between checks; on a loaded machine allow
     // margin, but far less than the minutes the build would take.
-    assert!(took < Duration::from_secs(3), "{signal}: stopped after {took:?}");
+    assert!(
+        took < Duration::from_secs(3),
+        "{signal}: stopped after {took:?}"
+    );
     let mut stderr = String::new();
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
     assert!(stderr.contains("interrupted"), "{stderr}");
@@ -50,7 +56,11 @@ fn interrupt_with(signal: &str) {
         .unwrap()
         .map(|e| e.unwrap().file_name())
         .collect();
-    assert_eq!(leftovers.len(), 1, "only the scenario is left: {leftovers:?}");
+    assert_eq!(
+        leftovers.len(),
+        1,
+        "only the scenario is left: {leftovers:?}"
+    );
 }
 
 #[test]

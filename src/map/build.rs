@@ -184,6 +184,9 @@ pub fn build_map(
         Extent::Full => {
             for config in 0..configs as u32 {
                 for region in 0..space.regular_regions() {
+                    if region % 65_536 == 0 && cancelled(control) {
+                        return Err(MapError::Cancelled);
+                    }
                     let cell = Cell {
                         region: RegionId(region),
                         config: ConfigId(config),
@@ -216,6 +219,9 @@ pub fn build_map(
         }
         let mut next: Vec<Cell> = Vec::new();
         for block in frontier.chunks(BLOCK) {
+            if cancelled(control) {
+                return Err(MapError::Cancelled);
+            }
             let fresh: Vec<Cell> = block
                 .iter()
                 .copied()
@@ -278,6 +284,10 @@ pub fn build_map(
     stats.threads = rayon::current_num_threads();
     counters.report(control, level, true);
     Ok(pack(space.clone(), samples, table, rows, stats))
+}
+
+fn cancelled(control: &BuildControl<'_>) -> bool {
+    control.cancel.is_some_and(|f| f.load(Ordering::Relaxed))
 }
 
 struct Counters {
@@ -361,7 +371,7 @@ fn simulate_block(
                 landed: Vec::with_capacity(LANES as usize),
             },
             |w, &(c, first)| {
-                if control.cancel.is_some_and(|f| f.load(Ordering::Relaxed)) {
+                if cancelled(control) {
                     return Err(MapError::Cancelled);
                 }
                 let cell = cells[c];

@@ -1,6 +1,8 @@
 //! CSV of a BPA run: one row per ranked sequence.
 
-use super::{RunContext, ranked_sequences};
+use std::io::Write;
+
+use super::{RunContext, for_each_ranked};
 
 pub const HEADER: [&str; 7] = [
     "rank",
@@ -12,10 +14,10 @@ pub const HEADER: [&str; 7] = [
     "events",
 ];
 
-pub fn run(ctx: &RunContext<'_>) -> Result<String, csv::Error> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
+    let mut w = csv::Writer::from_writer(out);
     w.write_record(HEADER)?;
-    for s in ranked_sequences(ctx.chain, ctx.tree, ctx.top) {
+    for_each_ranked(ctx.chain, ctx.tree, ctx.top, |s| {
         let cells: Vec<&str> = s.steps.iter().map(|st| st.vector_text.as_str()).collect();
         let probabilities: Vec<String> = s
             .steps
@@ -31,7 +33,7 @@ pub fn run(ctx: &RunContext<'_>) -> Result<String, csv::Error> {
             probabilities.join(";"),
             s.events.join("; "),
         ])?;
-    }
-    let bytes = w.into_inner().map_err(|e| e.into_error())?;
-    Ok(String::from_utf8(bytes).expect("CSV of UTF-8 fields is UTF-8"))
+        Ok(())
+    })?;
+    w.flush()
 }

@@ -1,19 +1,21 @@
 //! JSON of a BPA run: the stable schema the README documents (scenario, depth, truncation,
 //! map figures, coverage, ranked sequences with decoded steps and events, and the tree).
+//!
+//! The document is streamed: the header fields, then one sequence at a time, then the tree
+//! node by node without recursion, so a tree of millions of nodes never sits in memory twice.
+
+use std::io::Write;
 
 use serde_json::{Map as JsonMap, Value, json};
 
-use super::{RunContext, SequenceView, StepView, children, ranked_sequences};
+use super::{RunContext, SequenceView, StepView, children, for_each_ranked};
 use crate::bpa::ROOT;
 
-pub fn run(ctx: &RunContext<'_>) -> Value {
+/// Every field but the sequences and the tree.
+fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
     let tree = ctx.tree;
     let map = ctx.chain.map;
-    let sequences: Vec<Value> = ranked_sequences(ctx.chain, tree, ctx.top)
-        .iter()
-        .map(sequence)
-        .collect();
-    json!({
+    let value = json!({
         "scenario": ctx.model.name,
         "system": ctx.model.system_kind,
         "top_event": ctx.event_name(),
@@ -41,36 +43,66 @@ pub fn run(ctx: &RunContext<'_>) -> Value {
         "nodes": tree.nodes.len(),
         "pruned": tree.pruned,
         "sequence_count": tree.nodes.len(),
-        "sequences": sequences,
-        "tree": {
-            "top_event": ctx.event_name(),
-            "children": subtree(ctx, ROOT),
-        },
-    })
+    });
+    let Value::Object(fields) = value else {
+        return JsonMap::new();
+    };
+    fields
 }
 
-/// The tree as nested JSON, built bottom-up without recursion: children always come after
-/// their parent in the node array, so a reverse sweep finishes every child first.
-fn subtree(ctx: &RunContext<'_>, node: u32) -> Vec<Value> {
-    let nodes = &ctx.tree.nodes;
-    let mut built: Vec<Option<Value>> = vec![None; nodes.len()];
-    for i in (0..nodes.len()).rev() {
-        let n = &nodes[i];
-        let cell = ctx.chain.cell(n.state as usize);
-        let kids: Vec<Value> = n
-            .children()
-            .map(|c| built[c].take().unwrap_or(Value::Null))
-            .collect();
-        built[i] = Some(json!({
-            "cell": ctx.chain.map.space().describe(cell).one_based(),
-            "step_probability": n.step_probability,
-            "path_probability": n.path_probability,
-            "children": kids,
-        }));
+pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
+    out.write_all(b"{\n")?;
+    for (key, value) in header(ctx) {
+        writeln!(out, "  {}: {},", Value::String(key), value)?;
     }
-    children(ctx.tree, node)
-        .map(|c| built[c].take().unwrap_or(Value::Null))
-        .collect()
+    out.write_all(b"  \"sequences\": [")?;
+    let mut first = true;
+    for_each_ranked(ctx.chain, ctx.tree, ctx.top, |s| {
+        out.write_all(if first { b"\n    " } else { b",\n    " })?;
+        first = false;
+        serde_json::to_writer(&mut *out, &sequence(&s))?;
+        Ok(())
+    })?;
+    out.write_all(b"\n  ],\n  \"tree\": {\"top_event\": ")?;
+    serde_json::to_writer(&mut *out, ctx.event_name())?;
+    out.write_all(b", \"children\": ")?;
+    write_tree(ctx, out)?;
+    out.write_all(b"}\n}\n")
+}
+
+/// The tree as nested JSON, depth first with an explicit stack.
+fn write_tree(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
+    let space = ctx.chain.map.space();
+    let mut stack: Vec<(std::ops::Range<usize>, bool)> = vec![(children(ctx.tree, ROOT), true)];
+    out.write_all(b"[")?;
+    while let Some((range, first)) = stack.last_mut() {
+        match range.next() {
+            Some(i) => {
+                if !*first {
+                    out.write_all(b",")?;
+                }
+                *first = false;
+                let n = &ctx.tree.nodes[i];
+                let cell = ctx.chain.cell(n.state as usize);
+                write!(
+                    out,
+                    "\n{{\"cell\":{},\"step_probability\":{},\"path_probability\":{},\"children\":[",
+                    Value::from(space.describe(cell).one_based()),
+                    Value::from(n.step_probability),
+                    Value::from(n.path_probability),
+                )?;
+                stack.push((n.children(), true));
+            }
+            None => {
+                stack.pop();
+                out.write_all(b"]")?;
+                if !stack.is_empty() {
+                    out.write_all(b"}")?;
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 pub fn sequence(s: &SequenceView) -> Value {

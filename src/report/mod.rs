@@ -147,17 +147,68 @@ fn state_phrase(space: &CellSpace, component: usize, state: u32) -> String {
 
 /// The ranked sequences, at most `limit` of them (0: all).
 pub fn ranked_sequences(chain: &Chain<'_>, tree: &Tree, limit: usize) -> Vec<SequenceView> {
+    let mut out = Vec::new();
+    let _ = for_each_ranked(chain, tree, limit, |s| {
+        out.push(s);
+        Ok(())
+    });
+    out
+}
+
+/// Hands the ranked sequences to `f` one at a time, at most `limit` of them (0: all): a tree of
+/// millions of nodes is decoded one sequence at a time, never all at once.
+pub fn for_each_ranked(
+    chain: &Chain<'_>,
+    tree: &Tree,
+    limit: usize,
+    mut f: impl FnMut(SequenceView) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let order = tree.ranked();
     let take = if limit == 0 {
         order.len()
     } else {
         limit.min(order.len())
     };
-    order[..take]
-        .iter()
-        .enumerate()
-        .map(|(rank, &node)| sequence(chain, tree, node, rank + 1))
-        .collect()
+    for (rank, &node) in order[..take].iter().enumerate() {
+        f(sequence(chain, tree, node, rank + 1))?;
+    }
+    Ok(())
+}
+
+/// The formats of a BPA report.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RunFormat {
+    Text,
+    Json,
+    Csv,
+    Dot,
+}
+
+impl RunFormat {
+    /// The format a file name's ending asks for.
+    pub fn from_extension(path: &std::path::Path) -> Option<Self> {
+        match path.extension()?.to_str()? {
+            "json" => Some(Self::Json),
+            "csv" => Some(Self::Csv),
+            "dot" | "gv" => Some(Self::Dot),
+            "txt" => Some(Self::Text),
+            _ => None,
+        }
+    }
+}
+
+/// Writes a BPA report in a format.
+pub fn write_run(
+    ctx: &RunContext<'_>,
+    format: RunFormat,
+    out: &mut dyn std::io::Write,
+) -> std::io::Result<()> {
+    match format {
+        RunFormat::Text => out.write_all(text::run(ctx).as_bytes()),
+        RunFormat::Json => json::write(ctx, out),
+        RunFormat::Csv => csv::write(ctx, out),
+        RunFormat::Dot => dot::write(ctx, out),
+    }
 }
 
 /// Formats a probability compactly: 4 significant digits, scientific below 1e-3.

@@ -15,9 +15,10 @@ use crate::model::Model;
 /// Scenario files larger than this are refused before they are parsed.
 pub const MAX_SCENARIO_BYTES: u64 = 16 * 1024 * 1024;
 
-/// The scenario `ccmt` opens with no argument, embedded so that it runs with no file at all.
-pub const EMBEDDED_DEFAULT: &str = include_str!("../../scenarios/drift-analytic.toml");
-pub const EMBEDDED_DEFAULT_NAME: &str = "scenarios/drift-analytic.toml (embedded)";
+/// The scenario `ccmt` opens with no argument (the paper baseline), embedded so that it runs
+/// with no file at all.
+pub const EMBEDDED_DEFAULT: &str = include_str!("../../scenarios/paper-baseline.toml");
+pub const EMBEDDED_DEFAULT_NAME: &str = "scenarios/paper-baseline.toml (embedded)";
 
 /// A scenario document with the map of where its keys are.
 #[derive(Debug, Clone)]

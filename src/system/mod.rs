@@ -4,6 +4,7 @@
 //! A system owns its controller modes (they are part of its state machine), reads its own
 //! parameters, and may look up the scenario's variables and components by name.
 
+pub mod agv;
 pub mod drift;
 
 use std::path::Path;
@@ -136,7 +137,7 @@ pub struct SystemContext<'a> {
 }
 
 /// Every system kind a scenario may name.
-pub const KINDS: &[&str] = &["drift"];
+pub const KINDS: &[&str] = &["drift", "agv"];
 
 /// Builds the system a scenario's `[system]` table describes. Problems are reported with key
 /// paths under `system`.
@@ -167,6 +168,7 @@ pub fn build(table: &toml::Table, ctx: &SystemContext<'_>) -> Result<Arc<dyn Sys
     params.remove("kind");
     match kind {
         "drift" => Ok(Arc::new(drift::Drift::build(params, ctx)?)),
+        "agv" => Ok(Arc::new(agv::Agv::build(params, ctx)?)),
         other => {
             let hint = match crate::scenario::source::nearest(other, KINDS.iter().copied()) {
                 Some(best) => format!("; did you mean `{best}`?"),

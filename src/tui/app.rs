@@ -24,8 +24,9 @@ use crate::jobs::{self, Analysis, Job, JobKind};
 use crate::map::{Map, MapError};
 use crate::model::Model;
 
-/// Steps of forward evolution behind the chart.
-pub const FORWARD_STEPS: usize = 30;
+/// Steps of forward evolution behind the chart: 60 s for the paper's car (2/3 s steps), long
+/// enough for it to reach the target from the start.
+pub const FORWARD_STEPS: usize = 90;
 
 /// Largest tree whose nodes can all be expanded at once.
 pub const EXPAND_ALL_LIMIT: usize = 1_000_000;
@@ -577,14 +578,7 @@ impl App {
             Expand => self.tree.expand(tree, &map),
             Collapse => self.tree.collapse(tree, &map),
             Toggle => self.tree.toggle(tree, &map),
-            ToggleAll => {
-                if !self.tree.toggle_all(tree, &map, EXPAND_ALL_LIMIT) {
-                    self.status = format!(
-                        "the tree has {} nodes; expanding all is limited to {EXPAND_ALL_LIMIT}",
-                        tree.nodes.len()
-                    );
-                }
-            }
+            ToggleAll => self.status = toggle_all_status(&mut self.tree, tree, &map),
             Parent => self.tree.parent(tree),
             NextSibling => self.tree.sibling(tree, &map, true),
             PrevSibling => self.tree.sibling(tree, &map, false),
@@ -966,34 +960,18 @@ impl App {
             top: 0,
             tree_nodes: 0,
         };
-        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
-        let text = match ext {
-            "json" => {
-                let mut s = serde_json::to_string_pretty(&crate::report::json::run(&ctx))
-                    .unwrap_or_default();
-                s.push('\n');
-                s
-            }
-            "csv" => match crate::report::csv::run(&ctx) {
-                Ok(s) => s,
-                Err(e) => {
-                    self.status = format!("cannot write CSV: {e}");
-                    return;
-                }
-            },
-            "dot" => crate::report::dot::run(&ctx),
-            _ => {
-                self.popup = Some(Popup::Message {
-                    title: "Export".into(),
-                    text: format!(
-                        "`{}`: give a file ending in .json, .csv or .dot",
-                        path.display()
-                    ),
-                });
-                return;
-            }
+        let Some(format) = crate::report::RunFormat::from_extension(path) else {
+            self.popup = Some(Popup::Message {
+                title: "Export".into(),
+                text: format!(
+                    "`{}`: give a file ending in .json, .csv, .dot or .txt",
+                    path.display()
+                ),
+            });
+            return;
         };
-        match crate::fsutil::write_atomic(path, text.as_bytes()) {
+        match crate::fsutil::write_atomic_with(path, |w| crate::report::write_run(&ctx, format, w))
+        {
             Ok(()) => {
                 let stale = if self.analysis_is_current() {
                     ""
@@ -1025,6 +1003,18 @@ impl App {
             all &= job.join_within(left);
         }
         all
+    }
+}
+
+/// Opens or closes every node; says so when the tree is too large for it.
+fn toggle_all_status(view: &mut TreeView, tree: &crate::bpa::Tree, map: &Map) -> String {
+    if view.toggle_all(tree, map, EXPAND_ALL_LIMIT) {
+        String::new()
+    } else {
+        format!(
+            "the tree has {} nodes; expanding all is limited to {EXPAND_ALL_LIMIT}",
+            tree.nodes.len()
+        )
     }
 }
 

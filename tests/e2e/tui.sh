@@ -27,24 +27,26 @@ exit_status() { # exit_status SECONDS: prints the status once ccmt has exited
 }
 export CCMT_STATUS_FILE=$status_file
 
-echo "1. no argument: the embedded scenario, built and run at start"
+echo "1. no argument: the embedded paper baseline, built and run at start"
 start
-tui_wait 'Top Event' 30
-tui_wait 'results current' 30
-tui_wait 'Sequence tree · 596 nodes · K=6 ε=1e-9'
+tui_wait 'Collision \(Top Event\)' 60
+tui_wait 'results current' 60
+tui_wait 'Sequence tree · 129 nodes · K=2 ε=1e-8'
 
-echo "2. open a node and read its ranges and component state"
-tui_keys j j j l j
-tui_wait 'Cell \[7 1\]  · 2 steps to End of track'
-tui_wait 'Position +\[6, 7\) m'
-tui_wait 'Governor +Nominal'
-tui_wait 'g = 0.50: 2 of 4 sample points land in the parent cell \[8 1\]'
+echo "2. open a node and read its ranges and brake state"
+# The second depth-1 node, [4 1 1 125 1 1 2], then its first child.
+tui_keys j l j
+tui_wait 'Cell \[4 1 1 123 1 1 2\]  · 2 steps to Collision'
+tui_wait 'Fwd Vel\. +\[12, 16\) m/s'
+tui_wait 'x-Pos +\[488, 492\) m'
+tui_wait 'Brake State +Minor Brake Fault'
+tui_wait 'Controller mode at the centre: Light brake'
 
 echo "3. change the truncation and see the tree change"
-tui_keys BTab G l l
+tui_keys BTab G l
 tui_wait 'truncation +1e-7'
-tui_wait 'Sequence tree · 564 nodes · K=6 ε=1e-7'
-tui_absent '596 nodes'
+tui_wait 'Sequence tree · 106 nodes · K=2 ε=1e-7'
+tui_absent '129 nodes'
 tui_wait 'results current'
 
 echo "4. quit: unsaved edits are asked about"
@@ -64,7 +66,7 @@ tui_wait 'forced panic'
 
 echo "6. a terminal too small says so, and a resize redraws"
 start
-tui_wait 'results current' 30
+tui_wait 'results current' 60
 tui_resize 60 20
 tui_wait 'needs at least 80×24'
 tui_resize 120 40

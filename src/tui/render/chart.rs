@@ -41,7 +41,23 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         frame.render_widget(Paragraph::new("no results yet").style(theme.dim()), inner);
         return;
     };
-    let current = points(&curve(analysis));
+    let values = curve(analysis);
+    if values.iter().all(|&p| p == 0.0) {
+        frame.render_widget(
+            Paragraph::new(format!(
+                "The Top Event is not reached within {} steps ({} {}) from the initial state.",
+                values.len().saturating_sub(1),
+                crate::report::fmt_number(
+                    values.len().saturating_sub(1) as f64 * app.model.dt_in_unit()
+                ),
+                app.model.time_unit.symbol()
+            ))
+            .style(theme.good()),
+            inner,
+        );
+        return;
+    }
+    let current = points(&values);
     let previous = app.previous_curve.as_deref().map(points);
     let all = current.iter().chain(previous.iter().flatten());
     let lowest = all
