@@ -42,6 +42,19 @@ pub struct Node {
 }
 
 impl Node {
+    /// A node without children yet.
+    fn new(state: usize, parent: u32, depth: usize, step: f64, path: f64) -> Self {
+        Self {
+            state: state as u64,
+            parent,
+            depth: depth as u16,
+            first_child: 0,
+            child_count: 0,
+            step_probability: step,
+            path_probability: path,
+        }
+    }
+
     pub fn children(&self) -> Range<usize> {
         self.first_child as usize..(self.first_child + self.child_count) as usize
     }
@@ -131,15 +144,7 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
         if p > 0.0 && chain.is_live(s) {
             edges += 1;
             if keep(p) {
-                level.push(Node {
-                    state: s as u64,
-                    parent: ROOT,
-                    depth: 1,
-                    first_child: 0,
-                    child_count: 0,
-                    step_probability: p,
-                    path_probability: p,
-                });
+                level.push(Node::new(s, ROOT, 1, p, p));
             } else {
                 pruned += 1;
             }
@@ -170,15 +175,7 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
                 edges += 1;
                 let path = parent.path_probability * q;
                 if keep(path) {
-                    children.push(Node {
-                        state: pred as u64,
-                        parent: i as u32,
-                        depth: depth as u16,
-                        first_child: 0,
-                        child_count: 0,
-                        step_probability: q,
-                        path_probability: path,
-                    });
+                    children.push(Node::new(pred, i as u32, depth, q, path));
                 } else {
                     pruned += 1;
                 }

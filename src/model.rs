@@ -327,16 +327,7 @@ fn variables(docs: &[VariableDoc]) -> Result<Vec<Variable>, Problem> {
     let mut out = Vec::with_capacity(docs.len());
     for (i, v) in docs.iter().enumerate() {
         let k = key.index(i);
-        check_name(&v.name, &k.key("name"))?;
-        if !names.insert(v.name.clone()) {
-            return Err(Problem::new(
-                k.key("name"),
-                format!(
-                    "a variable named `{}` is already defined; names must be unique",
-                    v.name
-                ),
-            ));
-        }
+        unique_name(&mut names, &v.name, &k.key("name"), "variable")?;
         let (lower, upper) = (v.lower.value, v.upper.value);
         if !lower.is_finite() {
             return Err(Problem::new(k.key("lower"), "must be a finite number"));
@@ -388,22 +379,30 @@ fn check_name(name: &str, key: &KeyPath) -> Result<(), Problem> {
     Ok(())
 }
 
+/// A name that can be used as a key and is not yet taken by another `what`.
+fn unique_name(
+    names: &mut HashSet<String>,
+    name: &str,
+    key: &KeyPath,
+    what: &str,
+) -> Result<(), Problem> {
+    check_name(name, key)?;
+    if !names.insert(name.to_string()) {
+        return Err(Problem::new(
+            key.clone(),
+            format!("a {what} named `{name}` is already defined; names must be unique"),
+        ));
+    }
+    Ok(())
+}
+
 fn component_dimensions(docs: &[ComponentDoc]) -> Result<Vec<Discrete>, Problem> {
     let key = KeyPath::root().key("components");
     let mut names = HashSet::new();
     let mut out = Vec::with_capacity(docs.len());
     for (i, c) in docs.iter().enumerate() {
         let k = key.index(i);
-        check_name(&c.name, &k.key("name"))?;
-        if !names.insert(c.name.clone()) {
-            return Err(Problem::new(
-                k.key("name"),
-                format!(
-                    "a component named `{}` is already defined; names must be unique",
-                    c.name
-                ),
-            ));
-        }
+        unique_name(&mut names, &c.name, &k.key("name"), "component")?;
         if c.states.is_empty() {
             return Err(Problem::new(
                 k.key("states"),

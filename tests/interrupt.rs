@@ -1,24 +1,14 @@
 //! Ctrl-C and SIGTERM in a headless run: the run stops promptly, exits with 130, and leaves
 //! no output file behind.
 
+mod common;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-/// A scenario whose map takes minutes: 2·10^6 cells × 3 configurations × 256 points.
-fn slow_scenario(dir: &std::path::Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string("scenarios/drift-analytic.toml")
-        .unwrap()
-        .replace("cells = 10", "cells = 2000000")
-        .replace("points = { x = 4 }", "random = 256\nseed = 3")
-        .replace("[initial]", "[map]\nextent = \"full\"\n\n[initial]");
-    let path = dir.join("slow.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 fn interrupt_with(signal: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = slow_scenario(dir.path());
+    let scenario = common::slow_scenario(dir.path());
     let output = dir.path().join("report.json");
     let mut child = Command::new(env!("CARGO_BIN_EXE_ccmt"))
         .args(["run", "--format", "json", "--output"])

@@ -1,6 +1,8 @@
 //! The explorer without a terminal: the app driven key by key, its jobs run for real, and the
 //! whole screen rendered to ratatui's `TestBackend`, snapshotted with insta.
 
+mod common;
+
 use std::path::Path;
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
@@ -269,22 +271,10 @@ fn a_threshold_edit_marks_the_map_stale() {
     assert!(app.map_is_current() && app.analysis_is_current());
 }
 
-/// A scenario whose map takes long enough to cancel.
-fn slow_scenario(dir: &Path) -> std::path::PathBuf {
-    let text = std::fs::read_to_string(DRIFT)
-        .unwrap()
-        .replace("cells = 10", "cells = 2000000")
-        .replace("points = { x = 4 }", "random = 256\nseed = 3")
-        .replace("[initial]", "[map]\nextent = \"full\"\n\n[initial]");
-    let path = dir.join("slow.toml");
-    std::fs::write(&path, text).unwrap();
-    path
-}
-
 #[test]
 fn cancel_stops_a_job_and_the_screen_shows_it_running() {
     let dir = tempfile::tempdir().unwrap();
-    let (mut app, rx) = open(&slow_scenario(dir.path()));
+    let (mut app, rx) = open(&common::slow_scenario(dir.path()));
     std::thread::sleep(Duration::from_millis(300));
     app.handle(AppEvent::Tick);
     assert!(app.busy());
@@ -309,7 +299,7 @@ fn cancel_stops_a_job_and_the_screen_shows_it_running() {
 #[test]
 fn quitting_during_a_job_ends_it() {
     let dir = tempfile::tempdir().unwrap();
-    let (mut app, rx) = open(&slow_scenario(dir.path()));
+    let (mut app, rx) = open(&common::slow_scenario(dir.path()));
     std::thread::sleep(Duration::from_millis(200));
     assert!(app.busy());
     app.handle(key(KeyCode::Char('q')));

@@ -164,3 +164,16 @@ pub fn regular(id: u64, config: u32) -> Cell {
 pub fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * a.abs().max(b.abs()) || (a - b).abs() < 1e-300
 }
+
+/// A drift scenario whose map takes minutes (2·10^6 cells × 3 configurations × 256 points,
+/// full extent), written into `dir`: for cancelling and interrupting.
+pub fn slow_scenario(dir: &std::path::Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("scenarios/drift-analytic.toml")
+        .unwrap()
+        .replace("cells = 10", "cells = 2000000")
+        .replace("points = { x = 4 }", "random = 256\nseed = 3")
+        .replace("[initial]", "[map]\nextent = \"full\"\n\n[initial]");
+    let path = dir.join("slow.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
