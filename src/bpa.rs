@@ -160,35 +160,48 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
 
     let mut current = roots.clone();
     let mut depth = 1;
-    let mut children: Vec<Node> = Vec::new();
+    let mut buckets: Vec<u32> = Vec::new();
     'levels: while depth < params.depth && stop.is_none() && !current.is_empty() {
         depth += 1;
         let next_start = nodes.len();
-        for i in current.clone() {
-            if i % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        // Expand the level's nodes in the order of their states, so that their predecessor
+        // lists are read front to back rather than at random; each node's children still end up
+        // together, so the order of the level does not change the tree.
+        let order = by_state(
+            &nodes[current.clone()],
+            current.start,
+            chain.state_count(),
+            &mut buckets,
+        );
+        // Room for the next level at the branching seen so far, within the cap.
+        let branching = nodes.len() as f64 / (nodes.len() - current.len()).max(1) as f64;
+        let expect = (current.len() as f64 * branching.max(1.0)) as u64;
+        nodes.reserve(expect.min(cap.saturating_sub(nodes.len() as u64)) as usize);
+        for (done, &i) in order.iter().enumerate() {
+            let i = i as usize;
+            if done % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 stop = Some(Stop::Cancelled);
                 break 'levels;
             }
             let parent = nodes[i];
-            children.clear();
+            // The children go straight to the end of the array, then are sorted in place.
+            let first = nodes.len();
             chain.for_each_predecessor(parent.state as usize, |pred, q| {
                 edges += 1;
                 let path = parent.path_probability * q;
                 if keep(path) {
-                    children.push(Node::new(pred, i as u32, depth, q, path));
+                    nodes.push(Node::new(pred, i as u32, depth, q, path));
                 } else {
                     pruned += 1;
                 }
             });
-            sort_siblings(&mut children);
-            let room = cap.saturating_sub(nodes.len() as u64) as usize;
-            let full = children.len() > room;
+            sort_siblings(&mut nodes[first..]);
+            let full = nodes.len() as u64 > cap;
             if full {
-                children.truncate(room);
+                nodes.truncate(cap as usize);
             }
-            nodes[i].first_child = nodes.len() as u32;
-            nodes[i].child_count = children.len() as u32;
-            nodes.extend_from_slice(&children);
+            nodes[i].first_child = first as u32;
+            nodes[i].child_count = (nodes.len() - first) as u32;
             if full {
                 stop = Some(Stop::NodeCap { cap, depth });
                 break 'levels;
@@ -210,9 +223,39 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
     }
 }
 
-/// Siblings in decreasing path probability; ties by state, so the order is reproducible.
+/// The indices (`first + k`) of a level's nodes ordered by state: a counting sort over the
+/// states when the level is large next to the state space, a comparison sort otherwise.
+fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>) -> Vec<u32> {
+    if level.len() < states / 8 {
+        let mut keyed: Vec<(u64, u32)> = level
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.state, (first + k) as u32))
+            .collect();
+        keyed.sort_unstable();
+        return keyed.into_iter().map(|(_, i)| i).collect();
+    }
+    buckets.clear();
+    buckets.resize(states + 1, 0);
+    for n in level {
+        buckets[n.state as usize + 1] += 1;
+    }
+    for s in 0..states {
+        buckets[s + 1] += buckets[s];
+    }
+    let mut order = vec![0u32; level.len()];
+    for (k, n) in level.iter().enumerate() {
+        let slot = &mut buckets[n.state as usize];
+        order[*slot as usize] = (first + k) as u32;
+        *slot += 1;
+    }
+    order
+}
+
+/// Siblings in decreasing path probability; ties by state (siblings' states differ), so the
+/// order is reproducible.
 fn sort_siblings(nodes: &mut [Node]) {
-    nodes.sort_by(|a, b| {
+    nodes.sort_unstable_by(|a, b| {
         b.path_probability
             .total_cmp(&a.path_probability)
             .then(a.state.cmp(&b.state))
@@ -248,16 +291,26 @@ fn coverage(chain: &Chain<'_>, nodes: &[Node], exact_by_depth: &[Vec<f64>]) -> C
 }
 
 impl Tree {
-    /// Node indices ranked by path probability (highest first); ties by depth, then by node
-    /// order, which is reproducible.
+    /// Node indices ranked by path probability (highest first); ties by depth, then by the
+    /// sequence's states from its start cell on, so the ranking depends only on the tree's
+    /// content, not on the order the search built it in.
     pub fn ranked(&self) -> Vec<u32> {
         let mut order: Vec<u32> = (0..self.nodes.len() as u32).collect();
+        let states_from = |mut i: u32| {
+            std::iter::from_fn(move || {
+                (i != ROOT).then(|| {
+                    let n = &self.nodes[i as usize];
+                    i = n.parent;
+                    n.state
+                })
+            })
+        };
         order.sort_by(|&a, &b| {
             let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
             nb.path_probability
                 .total_cmp(&na.path_probability)
                 .then(na.depth.cmp(&nb.depth))
-                .then(a.cmp(&b))
+                .then_with(|| states_from(a).cmp(states_from(b)))
         });
         order
     }

@@ -16,6 +16,9 @@ use crate::model::{Model, human_bytes};
 use crate::report::{self, RunContext, fmt_number, fmt_probability, forward::ForwardContext};
 use crate::scenario;
 
+mod bench;
+mod simulate;
+
 #[derive(Debug, Parser)]
 #[command(
     name = "ccmt",
@@ -30,6 +33,12 @@ pub struct Cli {
     /// No progress display on stderr.
     #[arg(long, short, global = true)]
     pub quiet: bool,
+    /// Where built maps are cached (default: $XDG_CACHE_HOME/ccmt or ~/.cache/ccmt).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
+    /// Neither read nor write the map cache.
+    #[arg(long, global = true)]
+    pub no_cache: bool,
     #[command(subcommand)]
     pub command: Option<Command>,
 }
@@ -69,6 +78,23 @@ pub enum Command {
         #[arg(long, value_name = "N", default_value_t = 200)]
         tree_nodes: usize,
     },
+    /// Timings of the hot loops: forward evolution, the BPA, map building.
+    Bench {
+        #[command(subcommand)]
+        what: bench::BenchCommand,
+    },
+    /// Write the mapped chain (q, with the Top Event and sinks absorbing) for a model checker.
+    Export {
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        /// The file to write (for prism: the stem of the .tra, .lab and .sta files).
+        #[arg(long, short, value_name = "PATH")]
+        output: PathBuf,
+        /// The Top Event labelled `top_event` (default: the first one).
+        #[arg(long, value_name = "NAME")]
+        top_event: Option<String>,
+    },
     /// Forward evolution: the probability in the Top Event and in each sink, step by step.
     Forward {
         scenario: PathBuf,
@@ -83,6 +109,19 @@ pub enum Command {
         #[arg(long, short, value_name = "FILE")]
         output: Option<PathBuf>,
     },
+    /// Monte Carlo of the continuous system: the probability of each Top Event by time, with
+    /// 95 % intervals, to check the chain against.
+    Simulate(simulate::SimulateArgs),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// The unified Markov binary format (Storm, PRISM): a tar of index.json and arrays.
+    Umb,
+    /// Storm's explicit DRN text format.
+    Drn,
+    /// PRISM's explicit files: OUTPUT.tra, OUTPUT.lab and OUTPUT.sta.
+    Prism,
 }
 
 #[derive(Debug, Clone, clap::Args)]
@@ -179,10 +218,20 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         ),
         None => None,
     };
-    let progress = !cli.quiet && std::io::stderr().is_terminal();
+    let session = Session {
+        progress: !cli.quiet && std::io::stderr().is_terminal(),
+        quiet: cli.quiet,
+        cache: if cli.no_cache {
+            None
+        } else {
+            cli.cache_dir
+                .clone()
+                .or_else(crate::map::cache::default_dir)
+        },
+    };
     let command = match cli.command {
         None => {
-            return crate::tui::run(None, None);
+            return crate::tui::run(None, None, session.cache.clone());
         }
         Some(Command::Tui { scenario, keymap }) => {
             // The explorer's jobs run on their own threads and use the global pool, so the
@@ -192,34 +241,51 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
                     .num_threads(n)
                     .build_global();
             }
-            return crate::tui::run(scenario.as_deref(), keymap.as_deref());
+            return crate::tui::run(
+                scenario.as_deref(),
+                keymap.as_deref(),
+                session.cache.clone(),
+            );
         }
         Some(command) => command,
     };
-    let work = || execute(command, progress);
+    let work = || execute(command, &session);
     match pool {
         Some(pool) => pool.install(work),
         None => work(),
     }
 }
 
+/// What every command of one invocation shares.
+#[derive(Debug, Clone)]
+pub struct Session {
+    /// Show progress on stderr.
+    pub progress: bool,
+    /// No notes on stderr.
+    pub quiet: bool,
+    /// The map cache's directory, unless `--no-cache`.
+    pub cache: Option<PathBuf>,
+}
+
 /// Runs a headless command: computes, then writes its report (only once the work is done, so
 /// an interrupted run writes nothing).
-fn execute(command: Command, progress: bool) -> Result<(), CliError> {
+fn execute(command: Command, session: &Session) -> Result<(), CliError> {
+    let progress = session.progress;
     match command {
         Command::Tui { .. } => Err(CliError::Failure(
             "the explorer is not a headless command".into(),
         )),
+        Command::Simulate(args) => simulate::execute(args, progress),
         Command::Check { scenario } => {
             let model = scenario::load(&scenario)?;
             write_out(None, &mut |w| w.write_all(check_text(&model).as_bytes()))
         }
         Command::Map { scenario, format } => {
             let model = scenario::load(&scenario)?;
-            let map = build(&model, progress)?;
+            let (map, cached) = build(&model, session)?;
             let text = match format {
-                MapFormat::Text => map_text(&model, &map),
-                MapFormat::Json => pretty(&map_json(&model, &map)),
+                MapFormat::Text => map_text(&model, &map, cached),
+                MapFormat::Json => pretty(&map_json(&model, &map, cached)),
             };
             write_out(None, &mut |w| w.write_all(text.as_bytes()))
         }
@@ -233,7 +299,7 @@ fn execute(command: Command, progress: bool) -> Result<(), CliError> {
         } => {
             let model = scenario::load(&scenario)?;
             let params = bpa_params(&model, &analysis)?;
-            let map = build(&model, progress)?;
+            let (map, _) = build(&model, session)?;
             let chain = Chain::new(&map, &model.transitions, &model.top_events)
                 .map_err(|e| CliError::Failure(e.to_string()))?;
             let tree = bpa::search(&chain, params, Some(&INTERRUPTED));
@@ -264,6 +330,27 @@ fn execute(command: Command, progress: bool) -> Result<(), CliError> {
                 ))),
             }
         }
+        Command::Bench { what } => bench::execute(what),
+        Command::Export {
+            scenario,
+            format,
+            output,
+            top_event,
+        } => {
+            let model = scenario::load(&scenario)?;
+            let event = match &top_event {
+                None => 0,
+                Some(name) => top_event_index(&model, name)?,
+            };
+            let (map, _) = build(&model, session)?;
+            let chain = Chain::new(&map, &model.transitions, &model.top_events)
+                .map_err(|e| CliError::Failure(e.to_string()))?;
+            let exported = crate::export::ExportedChain::new(&chain, &model.initial_cells, event);
+            if interrupted() {
+                return Err(CliError::Interrupted);
+            }
+            export(&exported, &model.name, format, &output)
+        }
         Command::Forward {
             scenario,
             steps,
@@ -276,7 +363,7 @@ fn execute(command: Command, progress: bool) -> Result<(), CliError> {
                 None => 0,
                 Some(name) => top_event_index(&model, name)?,
             };
-            let map = build(&model, progress)?;
+            let (map, _) = build(&model, session)?;
             let chain = Chain::new(&map, &model.transitions, &model.top_events)
                 .map_err(|e| CliError::Failure(e.to_string()))?;
             let evolution = chain.forward_until(&model.initial, steps, Some(&INTERRUPTED));
@@ -357,8 +444,32 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, CliError>
     })
 }
 
-/// Builds the map, with a progress line on stderr when asked.
-fn build(model: &Model, progress: bool) -> Result<Map, CliError> {
+/// The model's map: from the cache when it holds a sound one for these inputs, else built
+/// (with a progress line on stderr when asked) and cached. The flag says whether it was cached.
+fn build(model: &Model, session: &Session) -> Result<(Map, bool), CliError> {
+    use crate::map::cache::{self, CacheMiss};
+    if let Some(dir) = &session.cache {
+        match cache::load(dir, model) {
+            Ok(map) => return Ok((map, true)),
+            Err(CacheMiss::Absent) => {}
+            Err(miss) => {
+                if !session.quiet {
+                    eprintln!("note: {miss}");
+                }
+            }
+        }
+    }
+    let map = build_fresh(model, session.progress)?;
+    if let Some(dir) = &session.cache
+        && let Err(e) = cache::save(dir, model, &map)
+        && !session.quiet
+    {
+        eprintln!("warning: the map was not cached in {}: {e}", dir.display());
+    }
+    Ok((map, false))
+}
+
+fn build_fresh(model: &Model, progress: bool) -> Result<Map, CliError> {
     let bar = progress.then(|| {
         let bar = indicatif::ProgressBar::new_spinner();
         bar.enable_steady_tick(Duration::from_millis(100));
@@ -396,6 +507,47 @@ fn pretty(value: &serde_json::Value) -> String {
     let mut s = serde_json::to_string_pretty(value).expect("JSON values serialize");
     s.push('\n');
     s
+}
+
+/// Writes an exported chain in a format, atomically (each file of PRISM's three too).
+fn export(
+    chain: &crate::export::ExportedChain,
+    title: &str,
+    format: ExportFormat,
+    output: &Path,
+) -> Result<(), CliError> {
+    use crate::export::{drn, prism, umb};
+    let fail = |path: &Path, e: std::io::Error| {
+        CliError::Failure(format!("cannot write {}: {e}", path.display()))
+    };
+    match format {
+        ExportFormat::Umb => {
+            crate::fsutil::write_atomic_with(output, |w| umb::write(chain, title, w))
+                .map_err(|e| fail(output, e))
+        }
+        ExportFormat::Drn => {
+            crate::fsutil::write_atomic_with(output, |w| drn::write(chain, title, w))
+                .map_err(|e| fail(output, e))
+        }
+        ExportFormat::Prism => {
+            let stem = match output.extension().and_then(|e| e.to_str()) {
+                Some("tra" | "lab" | "sta") => output.with_extension(""),
+                _ => output.to_path_buf(),
+            };
+            type Writer = fn(&crate::export::ExportedChain, &mut dyn Write) -> std::io::Result<()>;
+            let writers: [(&str, Writer); 3] = [
+                ("tra", prism::write_tra),
+                ("lab", prism::write_lab),
+                ("sta", prism::write_sta),
+            ];
+            for (extension, write) in writers {
+                let path = stem.with_extension(extension);
+                crate::fsutil::write_atomic_with(&path, |w| write(chain, w))
+                    .map_err(|e| fail(&path, e))?;
+            }
+            Ok(())
+        }
+    }
 }
 
 /// Writes to stdout, or atomically to a file: a temporary file in the same directory, then a
@@ -577,11 +729,16 @@ fn check_text(model: &Model) -> String {
     out
 }
 
-fn map_text(model: &Model, map: &Map) -> String {
+fn map_text(model: &Model, map: &Map, cached: bool) -> String {
     let st = &map.stats;
     format!(
-        "Scenario            {}\nCells mapped        {}\nTransitions         {}\nRegions in table    {}\nSamples per cell    {}\nSamples             {}\nNumerical failures  {}\nSink arrivals       {}\nBFS levels          {}\nSeconds             {:.3}\nSamples per second  {:.0}\nThreads             {}\nMemory              {}\n",
+        "Scenario            {}\nFrom the cache      {}\nCells mapped        {}\nTransitions         {}\nRegions in table    {}\nSamples per cell    {}\nSamples             {}\nNumerical failures  {}\nSink arrivals       {}\nBFS levels          {}\nSeconds             {:.3}\nSamples per second  {:.0}\nThreads             {}\nMemory              {}\n",
         model.name,
+        if cached {
+            "yes (figures of the build that made it)"
+        } else {
+            "no"
+        },
         st.cells_mapped,
         st.transitions,
         map.region_count(),
@@ -597,10 +754,11 @@ fn map_text(model: &Model, map: &Map) -> String {
     )
 }
 
-fn map_json(model: &Model, map: &Map) -> serde_json::Value {
+fn map_json(model: &Model, map: &Map, cached: bool) -> serde_json::Value {
     let st = &map.stats;
     serde_json::json!({
         "scenario": model.name,
+        "cached": cached,
         "cells_mapped": st.cells_mapped,
         "transitions": st.transitions,
         "regions": map.region_count(),

@@ -200,6 +200,28 @@ pub fn build_map_reporting(
     )
 }
 
+/// The model's map from the cache when it holds a sound one (a resumed build never reads it:
+/// it extends the map it is given), else built and saved there.
+pub fn cached_map(
+    model: &Model,
+    previous: Option<Map>,
+    control: &JobControl,
+    cache: Option<&std::path::Path>,
+) -> Result<Map, MapError> {
+    if let Some(dir) = cache
+        && let Ok(map) = crate::map::cache::load(dir, model)
+    {
+        control.set(1, 1, 0, "from the cache");
+        return Ok(map);
+    }
+    let map = build_map_reporting(model, previous, control)?;
+    if let Some(dir) = cache {
+        // A map that cannot be cached is still a map; the next open builds it again.
+        let _ = crate::map::cache::save(dir, model, &map);
+    }
+    Ok(map)
+}
+
 /// The results of an analysis on a map.
 #[derive(Debug, Clone)]
 pub struct Analysis {

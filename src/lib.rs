@@ -8,14 +8,17 @@
 pub mod bpa;
 pub mod cli;
 pub mod components;
+pub mod export;
 pub mod fsutil;
 pub mod jobs;
 pub mod map;
 pub mod markov;
 pub mod model;
+pub mod montecarlo;
 pub mod report;
 pub mod scenario;
 pub mod space;
+pub mod synthetic;
 pub mod system;
 pub mod topevent;
 pub mod tui;

@@ -8,6 +8,9 @@
 use std::sync::OnceLock;
 
 use crate::components::ConfigTransitions;
+use rayon::prelude::*;
+
+use crate::map::sell::{self, Sell};
 use crate::map::{Map, RegionIndex};
 use crate::space::{Cell, ConfigId, RegionKind, sink_name};
 use crate::topevent::TopEvent;
@@ -35,14 +38,6 @@ pub enum ChainError {
     TooManyTopEvents(usize),
 }
 
-/// Predecessors of each target region under one source configuration.
-#[derive(Debug, Default)]
-struct ReverseRows {
-    ptr: Vec<usize>,
-    source: Vec<RegionIndex>,
-    count: Vec<u32>,
-}
-
 /// The chain of a map, a set of component transitions and the Top Events.
 pub struct Chain<'a> {
     pub map: &'a Map,
@@ -53,7 +48,7 @@ pub struct Chain<'a> {
     /// Bit `t` set: the state is in Top Event `t`.
     events: Vec<u32>,
     inv_samples: f64,
-    reverse: OnceLock<Vec<ReverseRows>>,
+    reverse: OnceLock<Vec<Sell>>,
 }
 
 /// Probabilities after one step of forward evolution.
@@ -68,11 +63,32 @@ pub struct ForwardStep {
     pub total: f64,
 }
 
+/// States handled per parallel task by the kernels.
+const CHUNK: usize = 4096;
+
 impl<'a> Chain<'a> {
     pub fn new(
         map: &'a Map,
         transitions: &'a ConfigTransitions,
         top_events: &'a [TopEvent],
+    ) -> Result<Self, ChainError> {
+        let space = map.space();
+        Self::with_membership(map, transitions, top_events, |cell| {
+            top_events
+                .iter()
+                .enumerate()
+                .filter(|(_, e)| e.contains(space, cell))
+                .fold(0, |mask, (t, _)| mask | 1 << t)
+        })
+    }
+
+    /// A chain whose Top Event membership is given cell by cell (bit `t` of the mask: in event
+    /// `t`), for chains whose events are not boxes, such as the synthetic benchmark chain.
+    pub fn with_membership(
+        map: &'a Map,
+        transitions: &'a ConfigTransitions,
+        top_events: &'a [TopEvent],
+        membership: impl Fn(Cell) -> u32,
     ) -> Result<Self, ChainError> {
         if top_events.len() > 32 {
             return Err(ChainError::TooManyTopEvents(top_events.len()));
@@ -89,11 +105,7 @@ impl<'a> Chain<'a> {
                     config: ConfigId(n as u32),
                 };
                 let s = n * regions + i;
-                for (t, event) in top_events.iter().enumerate() {
-                    if event.contains(space, cell) {
-                        events[s] |= 1 << t;
-                    }
-                }
+                events[s] = membership(cell);
                 class[s] = if events[s] != 0 {
                     StateClass::TopEvent
                 } else if space.region_kind(cell.region) != RegionKind::Regular {
@@ -203,7 +215,7 @@ impl<'a> Chain<'a> {
         row.targets
             .iter()
             .position(|&t| t == r_to)
-            .map_or(0.0, |k| self.q(row.counts[k], h))
+            .map_or(0.0, |k| self.q(row.count(k), h))
     }
 
     /// The initial distribution as a probability vector over states.
@@ -218,26 +230,43 @@ impl<'a> Chain<'a> {
         p
     }
 
-    /// One step of `P(k+1) = Q P(k)`.
+    /// One step of `P(k+1) = Q P(k)`, in parallel over target states: each state gathers
+    /// from its predecessors (the transposed rows of `g` under each predecessor configuration,
+    /// scaled by `h / samples`), and an absorbing state keeps its own mass.
     pub fn forward_step(&self, p: &[f64], next: &mut [f64]) {
-        next.fill(0.0);
-        for (s, &mass) in p.iter().enumerate() {
-            if mass == 0.0 {
-                continue;
-            }
-            if self.class[s] != StateClass::Live {
-                next[s] += mass;
-                continue;
-            }
-            let (region, config) = self.split(s);
-            let row = self.map.row(region, config);
-            let successors = self.transitions.successors(config);
-            for (&t, &c) in row.targets.iter().zip(row.counts) {
-                for step in successors {
-                    next[self.state(t, step.config)] += mass * self.q(c, step.probability);
-                }
-            }
+        let reverse = self.reverse();
+        let regions = self.regions;
+        if regions == 0 {
+            return;
         }
+        // One task per block of regions of one target configuration.
+        next.par_chunks_mut(regions)
+            .enumerate()
+            .for_each(|(n, out)| {
+                out.par_chunks_mut(sell::BLOCK)
+                    .enumerate()
+                    .for_each(|(b, out)| {
+                        let first = b * sell::BLOCK;
+                        // Absorbing states keep their mass; live states pass theirs on.
+                        for (k, slot) in out.iter_mut().enumerate() {
+                            let s = n * regions + first + k;
+                            *slot = if self.class[s] == StateClass::Live {
+                                0.0
+                            } else {
+                                p[s]
+                            };
+                        }
+                        for step in self.transitions.predecessors(ConfigId(n as u32)) {
+                            let from = step.config.0 as usize;
+                            reverse[from].gather_add(
+                                &p[from * regions..(from + 1) * regions],
+                                self.inv_samples * step.probability,
+                                first,
+                                out,
+                            );
+                        }
+                    });
+            });
     }
 
     /// Forward evolution for `steps` steps, with the probabilities at `k = 0 ..= steps`.
@@ -316,63 +345,41 @@ impl<'a> Chain<'a> {
         let mut out = Vec::with_capacity(depth);
         for _ in 0..depth {
             let mut f = vec![0.0; n];
-            for (s, slot) in f.iter_mut().enumerate() {
-                if self.class[s] != StateClass::Live {
-                    continue;
-                }
-                let (region, config) = self.split(s);
-                let row = self.map.row(region, config);
-                let successors = self.transitions.successors(config);
-                let mut sum = 0.0;
-                for (&t, &c) in row.targets.iter().zip(row.counts) {
-                    for step in successors {
-                        sum += self.q(c, step.probability) * v[self.state(t, step.config)];
+            f.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+                for (k, slot) in out.iter_mut().enumerate() {
+                    let s = c * CHUNK + k;
+                    if self.class[s] != StateClass::Live {
+                        continue;
                     }
+                    let (region, config) = self.split(s);
+                    let successors = self.transitions.successors(config);
+                    let mut sum = 0.0;
+                    for (t, count) in self.map.row(region, config).entries() {
+                        for step in successors {
+                            sum += self.q(count, step.probability) * v[self.state(t, step.config)];
+                        }
+                    }
+                    *slot = sum;
                 }
-                *slot = sum;
-            }
+            });
             v.clone_from(&f);
             out.push(f);
         }
         out
     }
 
-    fn reverse(&self) -> &[ReverseRows] {
+    /// Per source configuration, the transposed rows of its live states (the predecessors of
+    /// every region) in the sliced layout. Built once, on first use.
+    fn reverse(&self) -> &[Sell] {
         self.reverse.get_or_init(|| {
             (0..self.map.configs())
+                .into_par_iter()
                 .map(|n| {
                     let config = ConfigId(n as u32);
-                    let mut counts = vec![0usize; self.regions + 1];
-                    for r in 0..self.regions {
-                        if self.class[self.state(r as RegionIndex, config)] == StateClass::Live {
-                            for &t in self.map.row(r as RegionIndex, config).targets {
-                                counts[t as usize + 1] += 1;
-                            }
-                        }
-                    }
-                    for i in 0..self.regions {
-                        counts[i + 1] += counts[i];
-                    }
-                    let mut fill = counts.clone();
-                    let total = counts[self.regions];
-                    let mut rows = ReverseRows {
-                        ptr: counts,
-                        source: vec![0; total],
-                        count: vec![0; total],
-                    };
-                    for r in 0..self.regions {
-                        if self.class[self.state(r as RegionIndex, config)] != StateClass::Live {
-                            continue;
-                        }
-                        let row = self.map.row(r as RegionIndex, config);
-                        for (&t, &c) in row.targets.iter().zip(row.counts) {
-                            let at = fill[t as usize];
-                            rows.source[at] = r as RegionIndex;
-                            rows.count[at] = c;
-                            fill[t as usize] += 1;
-                        }
-                    }
-                    rows
+                    let transposed = self.map.config_rows(config).transpose(self.regions, |r| {
+                        self.class[self.state(r as RegionIndex, config)] == StateClass::Live
+                    });
+                    Sell::from_csr(&transposed)
                 })
                 .collect()
         })
@@ -384,12 +391,10 @@ impl<'a> Chain<'a> {
         let reverse = self.reverse();
         let (region, config) = self.split(state);
         for step in self.transitions.predecessors(config) {
-            let rows = &reverse[step.config.0 as usize];
-            let (a, b) = (rows.ptr[region as usize], rows.ptr[region as usize + 1]);
-            for k in a..b {
-                let source = self.state(rows.source[k], step.config);
-                visit(source, self.q(rows.count[k], step.probability));
-            }
+            let base = step.config.0 as usize * self.regions;
+            reverse[step.config.0 as usize].for_each_in_row(region as usize, |source, count| {
+                visit(base + source as usize, self.q(count, step.probability));
+            });
         }
     }
 }

@@ -7,8 +7,11 @@ use serde_json::Value;
 
 const DRIFT: &str = "scenarios/drift-analytic.toml";
 
+/// The binary, with the map cache off: these tests build every map they check.
 fn ccmt() -> Command {
-    Command::cargo_bin("ccmt").unwrap()
+    let mut c = Command::cargo_bin("ccmt").unwrap();
+    c.arg("--no-cache");
+    c
 }
 
 fn run_json(args: &[&str]) -> Value {

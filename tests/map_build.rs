@@ -155,9 +155,8 @@ fn rows_of_g_sum_to_one() {
     for (region, config) in map.simulated_cells() {
         let row = map.row(region, config);
         let sum: f64 = row
-            .counts
-            .iter()
-            .map(|&c| f64::from(c) / f64::from(map.samples_per_cell()))
+            .counts()
+            .map(|c| f64::from(c) / f64::from(map.samples_per_cell()))
             .sum();
         assert!((sum - 1.0).abs() < 1e-12, "row sums to {sum}");
     }
@@ -175,7 +174,7 @@ fn assert_same_map(a: &Map, b: &Map) {
     for (region, config) in sa {
         let (ra, rb) = (a.row(region, config), b.row(region, config));
         assert_eq!(ra.targets, rb.targets);
-        assert_eq!(ra.counts, rb.counts);
+        assert!(ra.counts().eq(rb.counts()));
     }
 }
 
@@ -451,13 +450,13 @@ fn a_build_resumes_when_new_configurations_become_reachable() {
             .targets
             .iter()
             .map(|&t| fresh.region(t))
-            .zip(a.counts)
+            .zip(a.counts())
             .collect();
         let b: Vec<_> = b
             .targets
             .iter()
             .map(|&t| resumed.region(t))
-            .zip(b.counts)
+            .zip(b.counts())
             .collect();
         assert_eq!(a, b);
     }

@@ -334,7 +334,7 @@ proptest! {
         // Every row of g sums to the number of samples: nothing is dropped.
         for (region, config) in map.simulated_cells() {
             let row = map.row(region, config);
-            prop_assert_eq!(row.counts.iter().sum::<u32>(), spec.samples);
+            prop_assert_eq!(row.counts().sum::<u32>(), spec.samples);
         }
         let chain = Chain::new(&map, &b.setup.transitions, &b.setup.top_events).unwrap();
         let backward = chain.first_passage(0, spec.depth);
@@ -389,7 +389,7 @@ proptest! {
             let i = m.index_of(region)?;
             if !m.is_simulated(i, config) { return None; }
             let row = m.row(i, config);
-            Some(row.targets.iter().map(|&t| m.region(t)).zip(row.counts.iter().copied()).collect())
+            Some(row.targets.iter().map(|&t| m.region(t)).zip(row.counts()).collect())
         };
         prop_assert!(reach.stats.cells_mapped <= full.stats.cells_mapped);
         for (i, config) in reach.simulated_cells() {

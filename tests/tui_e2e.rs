@@ -1,15 +1,20 @@
 //! The explorer end to end under tmux: `tests/e2e/tui.sh` drives the real binary as a person
-//! would. It needs tmux, which `.ci/run` installs.
+//! would. It needs tmux, which `.ci/run` installs; without tmux the test says so and passes,
+//! unless `CCMT_REQUIRE_TOOLS=1` (as in CI), when it fails.
+
+mod common;
 
 use std::process::Command;
 
 #[test]
 fn the_explorer_works_under_a_real_terminal() {
     let tmux = Command::new("tmux").arg("-V").output();
-    assert!(
-        tmux.is_ok_and(|o| o.status.success()),
-        "tmux is needed for this test (Debian package tmux; .ci/run installs it)"
-    );
+    if !tmux.is_ok_and(|o| o.status.success()) {
+        common::tool_missing(
+            "tmux is needed for this test (Debian package tmux; .ci/run installs it)",
+        );
+        return;
+    }
     let out = Command::new("bash")
         .arg("tests/e2e/tui.sh")
         .arg(env!("CARGO_BIN_EXE_ccmt"))

@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::quadrature::{CellScratch, Quadrature};
-use super::{ConfigRows, Extent, Map, MapStats, RegionIndex};
+use super::{BuildRow, Extent, Map, MapStats, RegionIndex};
 use crate::components::ConfigTransitions;
 use crate::space::{Cell, CellSpace, ConfigId, RegionId, RegionKind};
 use crate::system::{SampleBatch, System};
@@ -99,10 +99,11 @@ pub enum MapError {
     },
     #[error("the map would need more than 2^32 regions; coarsen the partition")]
     RegionOverflow,
+    #[error(
+        "the map would hold more than 2^32 transitions under one configuration; coarsen the partition"
+    )]
+    TooManyTransitions,
 }
-
-/// A row while the map is being built: target regions and arrival counts.
-type BuildRow = Vec<(RegionIndex, u32)>;
 
 /// The rows while they are being built, per configuration and region index.
 struct Rows {
@@ -279,11 +280,12 @@ pub fn build_map(
         frontier = next;
     }
     stats.samples = counters.samples.load(Ordering::Relaxed);
+    stats.step_seconds = counters.step_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
     stats.levels = level;
     stats.seconds = started.elapsed().as_secs_f64();
     stats.threads = rayon::current_num_threads();
     counters.report(control, level, true);
-    Ok(pack(space.clone(), samples, table, rows, stats))
+    pack(space.clone(), samples, table, rows, stats)
 }
 
 fn cancelled(control: &BuildControl<'_>) -> bool {
@@ -292,6 +294,8 @@ fn cancelled(control: &BuildControl<'_>) -> bool {
 
 struct Counters {
     started: Instant,
+    /// Nanoseconds spent in the system's step, all threads together.
+    step_nanos: AtomicU64,
     cells: AtomicU64,
     known: AtomicU64,
     samples: AtomicU64,
@@ -302,6 +306,7 @@ impl Counters {
     fn new(started: Instant) -> Self {
         Self {
             started,
+            step_nanos: AtomicU64::new(0),
             cells: AtomicU64::new(0),
             known: AtomicU64::new(0),
             samples: AtomicU64::new(0),
@@ -376,7 +381,7 @@ fn simulate_block(
                 }
                 let cell = cells[c];
                 let lanes = LANES.min(samples - first);
-                let arrivals = simulate_chunk(req, w, cell, first, lanes)?;
+                let arrivals = simulate_chunk(req, w, counters, cell, first, lanes)?;
                 counters
                     .samples
                     .fetch_add(u64::from(lanes), Ordering::Relaxed);
@@ -409,6 +414,7 @@ fn simulate_block(
 fn simulate_chunk(
     req: &MapRequest<'_>,
     w: &mut Worker,
+    counters: &Counters,
     cell: Cell,
     first: u32,
     lanes: u32,
@@ -419,9 +425,13 @@ fn simulate_chunk(
         .fill(space, cell.region, first, &mut w.batch, &mut w.scratch);
     space.decode_config(cell.config, &mut w.components);
     let start = w.batch.clone();
+    let clock = Instant::now();
     let stepped = catch_unwind(AssertUnwindSafe(|| {
         req.system.step_batch(req.dt, &mut w.batch, &w.components)
     }));
+    counters
+        .step_nanos
+        .fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
     if stepped.is_err() {
         return Err(find_panicking_sample(req, &start, cell, first));
     }
@@ -498,23 +508,15 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 fn unpack(map: Map) -> (Table, Rows, MapStats) {
-    let mut per_config = Vec::with_capacity(map.rows.len());
-    for rows in &map.rows {
-        let mut v: Vec<Option<BuildRow>> = vec![None; rows.simulated.len()];
-        for (i, slot) in v.iter_mut().enumerate() {
-            if rows.simulated[i] {
-                let (a, b) = (rows.ptr[i], rows.ptr[i + 1]);
-                *slot = Some(
-                    rows.target[a..b]
-                        .iter()
-                        .copied()
-                        .zip(rows.count[a..b].iter().copied())
-                        .collect(),
-                );
-            }
-        }
-        per_config.push(v);
-    }
+    let per_config = map
+        .rows
+        .iter()
+        .map(|rows| {
+            (0..rows.rows())
+                .map(|i| rows.has_row(i).then(|| rows.row(i).entries().collect()))
+                .collect()
+        })
+        .collect();
     (
         Table {
             regions: map.regions,
@@ -525,38 +527,12 @@ fn unpack(map: Map) -> (Table, Rows, MapStats) {
     )
 }
 
-fn pack(space: CellSpace, samples: u32, table: Table, rows: Rows, stats: MapStats) -> Map {
-    let n = table.regions.len();
-    let packed = rows
-        .per_config
-        .into_iter()
-        .map(|config_rows| {
-            let mut out = ConfigRows {
-                ptr: Vec::with_capacity(n + 1),
-                target: Vec::new(),
-                count: Vec::new(),
-                simulated: vec![false; n],
-            };
-            out.ptr.push(0);
-            for i in 0..n {
-                if let Some(Some(row)) = config_rows.get(i) {
-                    out.simulated[i] = true;
-                    for &(t, c) in row {
-                        out.target.push(t);
-                        out.count.push(c);
-                    }
-                }
-                out.ptr.push(out.target.len());
-            }
-            out
-        })
-        .collect();
-    Map {
-        space,
-        samples_per_cell: samples,
-        regions: table.regions,
-        lookup: table.lookup,
-        rows: packed,
-        stats,
-    }
+fn pack(
+    space: CellSpace,
+    samples: u32,
+    table: Table,
+    rows: Rows,
+    stats: MapStats,
+) -> Result<Map, MapError> {
+    Map::from_parts(space, samples, table.regions, rows.per_config, stats)
 }

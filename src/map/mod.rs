@@ -5,11 +5,15 @@
 //! touches the map.
 
 pub mod build;
+pub mod cache;
+pub mod csr;
 pub mod quadrature;
+pub mod sell;
 
 use std::collections::HashMap;
 
 pub use build::{BuildControl, MapError, MapProgress, MapRequest, build_map};
+pub use csr::{Csr, Row};
 pub use quadrature::Quadrature;
 
 use crate::space::{Cell, CellSpace, ConfigId, RegionId};
@@ -27,23 +31,8 @@ pub enum Extent {
 /// Index of a region in a map's region table.
 pub type RegionIndex = u32;
 
-/// One source configuration's rows, indexed by region index.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
-pub struct ConfigRows {
-    /// `ptr[i]..ptr[i+1]` are the entries of region `i`'s row.
-    pub(crate) ptr: Vec<usize>,
-    pub(crate) target: Vec<RegionIndex>,
-    pub(crate) count: Vec<u32>,
-    /// Whether region `i` was simulated under this configuration.
-    pub(crate) simulated: Vec<bool>,
-}
-
-/// A row of `g`: target regions and how many sample points reached each.
-#[derive(Debug, Clone, Copy)]
-pub struct Row<'a> {
-    pub targets: &'a [RegionIndex],
-    pub counts: &'a [u32],
-}
+/// A row of arrivals as it is built: `(target region, count)` pairs.
+pub type BuildRow = Vec<(RegionIndex, u32)>;
 
 /// Figures of a map build, for reports.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -62,6 +51,9 @@ pub struct MapStats {
     pub levels: u32,
     /// Wall-clock seconds of the build.
     pub seconds: f64,
+    /// Seconds all threads together spent inside the system's step (the rest of
+    /// `seconds × threads` is bookkeeping: sampling, binning, merging, or waiting).
+    pub step_seconds: f64,
     /// Threads of the pool that built it.
     pub threads: usize,
 }
@@ -83,7 +75,9 @@ pub struct Map {
     pub(crate) samples_per_cell: u32,
     pub(crate) regions: Vec<RegionId>,
     pub(crate) lookup: HashMap<RegionId, RegionIndex>,
-    pub(crate) rows: Vec<ConfigRows>,
+    /// Per source configuration, one row per region of the table (empty when the region was
+    /// not simulated under that configuration).
+    pub(crate) rows: Vec<Csr>,
     pub stats: MapStats,
 }
 
@@ -143,21 +137,53 @@ impl Map {
             .map(|i| self.state(i, cell.config))
     }
 
+    /// A map from its parts: the region table and, per configuration, the rows of arrivals
+    /// by region index (`None` for a region not simulated under it).
+    pub fn from_parts(
+        space: CellSpace,
+        samples_per_cell: u32,
+        regions: Vec<RegionId>,
+        rows: Vec<Vec<Option<BuildRow>>>,
+        stats: MapStats,
+    ) -> Result<Self, MapError> {
+        let n = regions.len();
+        let empty: BuildRow = Vec::new();
+        let rows = rows
+            .iter()
+            .map(|config_rows| {
+                let each = (0..n).map(|i| match config_rows.get(i) {
+                    Some(Some(row)) => row.as_slice(),
+                    _ => empty.as_slice(),
+                });
+                Csr::from_rows(each, samples_per_cell).map_err(|_| MapError::TooManyTransitions)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let lookup = regions
+            .iter()
+            .enumerate()
+            .map(|(i, &r)| (r, i as RegionIndex))
+            .collect();
+        Ok(Self {
+            space,
+            samples_per_cell,
+            regions,
+            lookup,
+            rows,
+            stats,
+        })
+    }
+
     pub fn is_simulated(&self, region: RegionIndex, config: ConfigId) -> bool {
-        self.rows[config.0 as usize]
-            .simulated
-            .get(region as usize)
-            .copied()
-            .unwrap_or(false)
+        self.rows[config.0 as usize].has_row(region as usize)
     }
 
     pub fn row(&self, region: RegionIndex, config: ConfigId) -> Row<'_> {
-        let rows = &self.rows[config.0 as usize];
-        let (a, b) = (rows.ptr[region as usize], rows.ptr[region as usize + 1]);
-        Row {
-            targets: &rows.target[a..b],
-            counts: &rows.count[a..b],
-        }
+        self.rows[config.0 as usize].row(region as usize)
+    }
+
+    /// The rows of one source configuration.
+    pub fn config_rows(&self, config: ConfigId) -> &Csr {
+        &self.rows[config.0 as usize]
     }
 
     /// `g(to | from)`: the fraction of `from`'s sample points that land in `to`.
@@ -167,7 +193,7 @@ impl Map {
         };
         let row = self.row(i, from.config);
         row.targets.iter().position(|&t| t == j).map_or(0.0, |k| {
-            f64::from(row.counts[k]) / f64::from(self.samples_per_cell)
+            f64::from(row.count(k)) / f64::from(self.samples_per_cell)
         })
     }
 
@@ -180,32 +206,26 @@ impl Map {
         row.targets
             .iter()
             .position(|&t| t == j)
-            .map_or(0, |k| row.counts[k])
+            .map_or(0, |k| row.count(k))
     }
 
     /// Every simulated cell, configuration by configuration.
     pub fn simulated_cells(&self) -> impl Iterator<Item = (RegionIndex, ConfigId)> + '_ {
         self.rows.iter().enumerate().flat_map(|(n, rows)| {
-            rows.simulated
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| **s)
-                .map(move |(i, _)| (i as RegionIndex, ConfigId(n as u32)))
+            (0..rows.rows())
+                .filter(|&i| rows.has_row(i))
+                .map(move |i| (i as RegionIndex, ConfigId(n as u32)))
         })
     }
 
-    /// Bytes held by the rows and the region table.
+    /// Bytes held by the rows of `g` (row pointers, targets and counts).
+    pub fn rows_bytes(&self) -> usize {
+        self.rows.iter().map(Csr::memory_bytes).sum()
+    }
+
+    /// Bytes held by the rows and the region table (with its lookup).
     pub fn memory_bytes(&self) -> usize {
-        let rows: usize = self
-            .rows
-            .iter()
-            .map(|r| {
-                r.ptr.len() * size_of::<usize>()
-                    + r.target.len() * size_of::<RegionIndex>()
-                    + r.count.len() * size_of::<u32>()
-                    + r.simulated.len()
-            })
-            .sum();
-        rows + self.regions.len() * (size_of::<RegionId>() * 3 + size_of::<RegionIndex>())
+        self.rows_bytes()
+            + self.regions.len() * (size_of::<RegionId>() * 3 + size_of::<RegionIndex>())
     }
 }

@@ -6,6 +6,7 @@ pub mod csv;
 pub mod dot;
 pub mod forward;
 pub mod json;
+pub mod simulate;
 pub mod text;
 
 use crate::bpa::{ROOT, Tree};

@@ -6,6 +6,7 @@
 
 pub mod agv;
 pub mod drift;
+pub mod tank;
 
 use std::path::Path;
 use std::sync::Arc;
@@ -68,7 +69,7 @@ impl SampleBatch {
 /// a pure function of its arguments: the Markov property rests on it. A state that leaves the
 /// variable bounds or becomes NaN is fine: the map sends it to a sink.
 pub trait System: Send + Sync {
-    /// The kind name scenarios use (`drift`, `agv`).
+    /// The kind name scenarios use (`drift`, `agv`, `tank`).
     fn kind(&self) -> &'static str;
 
     /// Controller modes, in the order they appear in cell vectors after the variables.
@@ -113,6 +114,12 @@ pub trait System: Send + Sync {
         String::new()
     }
 
+    /// Integrator steps one sample point takes per time step `dt`, for a system that
+    /// integrates (benchmarks report steps per second).
+    fn steps_per_sample(&self, _dt: f64) -> Option<u64> {
+        None
+    }
+
     /// Facts about a state worth showing beside a cell (for a controller: the mode its rules
     /// would choose there), as `(what, value)` pairs.
     fn annotate(
@@ -137,7 +144,7 @@ pub struct SystemContext<'a> {
 }
 
 /// Every system kind a scenario may name.
-pub const KINDS: &[&str] = &["drift", "agv"];
+pub const KINDS: &[&str] = &["drift", "agv", "tank"];
 
 /// Builds the system a scenario's `[system]` table describes. Problems are reported with key
 /// paths under `system`.
@@ -169,6 +176,7 @@ pub fn build(table: &toml::Table, ctx: &SystemContext<'_>) -> Result<Arc<dyn Sys
     match kind {
         "drift" => Ok(Arc::new(drift::Drift::build(params, ctx)?)),
         "agv" => Ok(Arc::new(agv::Agv::build(params, ctx)?)),
+        "tank" => Ok(Arc::new(tank::Tank::build(params, ctx)?)),
         other => {
             let hint = match crate::scenario::source::nearest(other, KINDS.iter().copied()) {
                 Some(best) => format!("; did you mean `{best}`?"),

@@ -167,6 +167,8 @@ pub struct App {
     pub counters: Counters,
     /// Rows the tree pane showed at the last draw, for page moves.
     pub tree_height: usize,
+    /// The map cache's directory (`None`: no cache).
+    pub cache: Option<PathBuf>,
     tx: Sender<AppEvent>,
 }
 
@@ -176,6 +178,17 @@ impl App {
         model: Model,
         keymap: Keymap,
         tx: Sender<AppEvent>,
+    ) -> Self {
+        Self::with_cache(document, model, keymap, tx, None)
+    }
+
+    /// An app that reads and writes built maps in a cache directory.
+    pub fn with_cache(
+        document: ScenarioDocument,
+        model: Model,
+        keymap: Keymap,
+        tx: Sender<AppEvent>,
+        cache: Option<PathBuf>,
     ) -> Self {
         let fields = editor::fields(&document.doc, &model);
         let grid = default_axes(&model);
@@ -205,6 +218,7 @@ impl App {
             quit: false,
             counters: Counters::default(),
             tree_height: 20,
+            cache,
             tx,
         };
         app.start_map(false);
@@ -274,8 +288,9 @@ impl App {
             self.counters.map_builds += 1;
         }
         let tx = self.tx.clone();
+        let cache = self.cache.clone();
         let job = Job::spawn(JobKind::Map, move |id, control| {
-            let result = jobs::build_map_reporting(&model, previous, control);
+            let result = jobs::cached_map(&model, previous, control, cache.as_deref());
             let _ = tx.send(AppEvent::MapDone {
                 job: id,
                 inputs,

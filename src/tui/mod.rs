@@ -74,7 +74,11 @@ pub fn open_document(
 }
 
 /// Runs the explorer until the user quits.
-pub fn run(path: Option<&Path>, keymap_file: Option<&Path>) -> Result<(), CliError> {
+pub fn run(
+    path: Option<&Path>,
+    keymap_file: Option<&Path>,
+    cache: Option<PathBuf>,
+) -> Result<(), CliError> {
     if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
         return Err(CliError::Input(
             "the explorer needs a terminal; for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)".into(),
@@ -83,7 +87,7 @@ pub fn run(path: Option<&Path>, keymap_file: Option<&Path>) -> Result<(), CliErr
     let (document, model) = open_document(path)?;
     let keymap = load_keymap(keymap_file)?;
     let (tx, rx) = mpsc::channel();
-    let app = App::new(document, model, keymap, tx.clone());
+    let app = App::with_cache(document, model, keymap, tx.clone(), cache);
     let mut terminal = ratatui::try_init()
         .map_err(|e| CliError::Failure(format!("cannot set up the terminal: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));

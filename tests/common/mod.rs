@@ -177,3 +177,12 @@ pub fn slow_scenario(dir: &std::path::Path) -> std::path::PathBuf {
     std::fs::write(&path, text).unwrap();
     path
 }
+
+/// Handles a missing external tool: fails when `CCMT_REQUIRE_TOOLS=1` (CI), else says why the
+/// test checks nothing here.
+pub fn tool_missing(message: &str) {
+    if std::env::var("CCMT_REQUIRE_TOOLS").is_ok_and(|v| v == "1") {
+        panic!("{message}");
+    }
+    eprintln!("skipped: {message}");
+}

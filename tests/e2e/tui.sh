@@ -7,6 +7,8 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 . "$root/../shared/tools/tui-drive.sh"
 
 status_file=$(mktemp)
+# A cache of the test's own, so that the first start builds its map.
+export XDG_CACHE_HOME=$(mktemp -d)
 # tmux 3.3 sometimes marks a pane dead without its exit status; a wrapper shell writes the
 # status to a file instead, and the test waits for that.
 fresh() { # a new session: the last one stays (dead) for its screen
@@ -75,5 +77,5 @@ tui_keys C-c
 [ "$(exit_status 5)" = 0 ] || tui_fail "exit status $(cat "$status_file")"
 tui_restored
 
-rm -f "$status_file"
+rm -rf "$status_file" "$XDG_CACHE_HOME"
 echo "all explorer checks passed"

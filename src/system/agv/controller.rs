@@ -209,8 +209,13 @@ impl Controller {
         let mode = self.mode_at(clearance);
         let accel = self.accel(mode, u, clearance);
         let (traction, brake) = longitudinal_forces(vehicle, accel, u, delivery);
-        let k = self.schedule.gain(u);
-        let steer = -(k[0] * x[Y] + k[1] * x[PSI] + k[2] * x[V] + k[3] * x[R]);
+        // On the lane centre, heading straight, the lane keeper has nothing to correct.
+        let steer = if x[Y] == 0.0 && x[PSI] == 0.0 && x[V] == 0.0 && x[R] == 0.0 {
+            0.0
+        } else {
+            let k = self.schedule.gain(u);
+            -(k[0] * x[Y] + k[1] * x[PSI] + k[2] * x[V] + k[3] * x[R])
+        };
         Decision {
             mode,
             clearance,

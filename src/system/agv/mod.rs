@@ -504,6 +504,10 @@ impl System for Agv {
         )
     }
 
+    fn steps_per_sample(&self, dt: f64) -> Option<u64> {
+        Some((dt / self.step).round().max(1.0) as u64)
+    }
+
     fn step(&self, dt: f64, state: &mut [f64], _modes: &mut [u32], components: &[u32]) {
         let mut x: State = [0.0; 6];
         for (slot, &i) in x.iter_mut().zip(&self.order) {

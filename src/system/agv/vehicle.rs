@@ -147,9 +147,60 @@ impl Vehicle {
         lateral.max(yaw).max(self.inv_relaxation)
     }
 
-    /// `dx/dt` under `input`.
+    /// `dx/dt` under `input`. Driving exactly straight (no side velocity, yaw rate, yaw or
+    /// steer, as every sample of the paper's scenarios does) takes a shorter path that gives
+    /// the same numbers: no tire slips, so no lateral force and no yaw moment.
     #[inline]
     pub fn derivative(&self, x: &State, input: &Input) -> State {
+        if x[V] == 0.0 && x[R] == 0.0 && x[PSI] == 0.0 && input.steer == 0.0 {
+            return self.straight_derivative(x[U], input);
+        }
+        self.general_derivative(x, input)
+    }
+
+    /// `derivative` on a straight course: the general path's operations on the values that
+    /// remain when `v = r = psi = steer = 0` (every slip is zero, so every lateral force is).
+    #[inline]
+    pub fn straight_derivative(&self, u: f64, input: &Input) -> State {
+        let drag = self.drag * u * u.abs();
+        let rolling_total = if u > 0.0 {
+            self.rolling * self.mass * GRAVITY
+        } else {
+            0.0
+        };
+        let mut ax = (input.traction - input.brake - drag - rolling_total) * self.inv_mass;
+        if u <= 0.0 {
+            ax = ax.max(0.0);
+        }
+        let front = (0.5 * (self.axle_load_front - self.transfer_longitudinal * ax)).max(0.0);
+        let rear = (0.5 * (self.axle_load_rear + self.transfer_longitudinal * ax)).max(0.0);
+        let brake_front = 0.5 * self.brake_front * input.brake;
+        let brake_rear = 0.5 * (1.0 - self.brake_front) * input.brake;
+        let rolling = if u > 0.0 { self.rolling } else { 0.0 };
+        let grip_front = self.mu * front;
+        let grip_rear = self.mu * rear;
+        // Left and right wheels of an axle carry the same load and force.
+        let fx_front =
+            (0.5 * input.traction - brake_front - rolling * front).clamp(-grip_front, grip_front);
+        let fx_rear = (-brake_rear - rolling * rear).clamp(-grip_rear, grip_rear);
+        let w = ((u - self.blend_start) * self.inv_blend_width).clamp(0.0, 1.0);
+        let mut du = 0.0;
+        if w > 0.0 {
+            let force_x = fx_front + fx_front + fx_rear + fx_rear - drag;
+            du = w * (force_x * self.inv_mass + 0.0);
+        }
+        if w < 1.0 {
+            let force_x = (fx_front + fx_front) + fx_rear + fx_rear - drag;
+            du += (1.0 - w) * force_x * self.inv_mass;
+        }
+        if u <= 0.0 && du < 0.0 {
+            du = 0.0;
+        }
+        [du, 0.0, 0.0, u, 0.0, 0.0]
+    }
+
+    /// `dx/dt` under `input`, in general.
+    pub fn general_derivative(&self, x: &State, input: &Input) -> State {
         let (u, v, r, psi) = (x[U], x[V], x[R], x[PSI]);
         let (sd, cd) = sin_cos_small(input.steer);
 
@@ -253,7 +304,7 @@ impl Vehicle {
         if u <= 0.0 && du < 0.0 {
             du = 0.0;
         }
-        let (sp, cp) = psi.sin_cos();
+        let (sp, cp) = sin_cos_small(psi);
         [du, dv, dr, u * cp - v * sp, u * sp + v * cp, r]
     }
 
@@ -335,6 +386,46 @@ mod tests {
                 "cos({x}): {c} vs {}",
                 x.cos()
             );
+        }
+    }
+
+    #[test]
+    fn the_straight_path_gives_the_general_numbers() {
+        let car = Vehicle::new(VehicleParams::lincoln_mks_2009().unwrap());
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for i in 0..20_000 {
+            // Speeds across the low-speed blend and a little below zero (RK4 stages), forces
+            // from none to beyond grip.
+            let u = match i % 4 {
+                0 => next() * 1.2 - 0.1,
+                1 => next() * 25.0,
+                2 => 0.0,
+                _ => car.blend_start + next() * (1.0 / car.inv_blend_width),
+            };
+            let input = Input {
+                steer: 0.0,
+                traction: if i % 3 == 0 { next() * 9000.0 } else { 0.0 },
+                brake: if i % 3 == 1 { next() * 40_000.0 } else { 0.0 },
+            };
+            let x = [u, 0.0, 0.0, 123.0, 0.0, 0.0];
+            let fast = car.straight_derivative(u, &input);
+            let general = car.general_derivative(&x, &input);
+            assert_eq!(
+                fast[U].to_bits(),
+                general[U].to_bits(),
+                "du at u = {u}, {input:?}"
+            );
+            assert_eq!(fast[X].to_bits(), general[X].to_bits(), "dx at u = {u}");
+            for k in [V, R, Y, PSI] {
+                assert_eq!(general[k], 0.0, "component {k} at u = {u}");
+                assert_eq!(fast[k], 0.0);
+            }
         }
     }
 

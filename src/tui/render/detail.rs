@@ -210,7 +210,7 @@ fn into_event(model: &Model, map: &Map, cell: Cell, event: usize) -> (u32, f64) 
     let row = map.row(i, cell.config);
     let mut arrivals = 0;
     let mut h_total: f64 = 0.0;
-    for (&t, &count) in row.targets.iter().zip(row.counts) {
+    for (t, count) in row.entries() {
         let region = map.region(t);
         let mut any = false;
         let mut h = 0.0;

@@ -1,0 +1,308 @@
+//! `ccmt bench`: timings of the loops that decide how ccmt feels, with the figures the speed
+//! targets are stated in. `forward` and `bpa` run on the seeded synthetic chain (or a
+//! scenario's chain), `map` builds a scenario's map. Medians of repeated runs.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use clap::Subcommand;
+use serde_json::json;
+
+use super::{CliError, INTERRUPTED, interrupted, pretty, write_out};
+use crate::bpa::{self, BpaParams};
+use crate::map::{BuildControl, build_map};
+use crate::markov::Chain;
+use crate::synthetic::{SyntheticChain, SyntheticSpec};
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct ChainArgs {
+    /// States of the synthetic chain.
+    #[arg(long, default_value_t = 1_000_000)]
+    pub states: usize,
+    /// Transitions per state.
+    #[arg(long, default_value_t = 10)]
+    pub per_row: usize,
+    /// Neighbours lie within ±BAND indices.
+    #[arg(long, default_value_t = 2000)]
+    pub band: usize,
+    /// A Top Event on every N-th state.
+    #[arg(long, default_value_t = 997)]
+    pub every: usize,
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Number the states in a random order (neighbours far apart in memory).
+    #[arg(long)]
+    pub shuffle: bool,
+}
+
+impl ChainArgs {
+    fn spec(&self) -> SyntheticSpec {
+        SyntheticSpec {
+            states: self.states,
+            per_row: self.per_row,
+            band: self.band,
+            event_every: self.every,
+            seed: self.seed,
+            shuffle: self.shuffle,
+        }
+    }
+}
+
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Forward evolution P(k+1) = Q P(k) from the uniform distribution on the synthetic chain.
+    Forward {
+        #[command(flatten)]
+        chain: ChainArgs,
+        #[arg(long, default_value_t = 100)]
+        steps: usize,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Also write the chain as UMB (every state initial), for Storm and scipy.
+        #[arg(long, value_name = "PATH")]
+        export: Option<PathBuf>,
+        #[arg(long)]
+        json: bool,
+    },
+    /// The BPA on the synthetic chain, or on a scenario's chain with --scenario.
+    Bpa {
+        #[command(flatten)]
+        chain: ChainArgs,
+        /// Run on this scenario's chain instead of the synthetic one.
+        #[arg(long, value_name = "SCENARIO")]
+        scenario: Option<PathBuf>,
+        #[arg(long, default_value_t = 8)]
+        depth: usize,
+        #[arg(long, default_value_t = 1e-9)]
+        truncation: f64,
+        #[arg(long, default_value_t = 50_000_000)]
+        node_cap: u64,
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Build a scenario's map.
+    Map {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn report(value: serde_json::Value, as_json: bool) -> Result<(), CliError> {
+    let text = if as_json {
+        pretty(&value)
+    } else {
+        let mut s = String::new();
+        if let serde_json::Value::Object(m) = &value {
+            for (k, v) in m {
+                s.push_str(&format!("{k:<28} {v}\n"));
+            }
+        }
+        s
+    };
+    write_out(None, &mut |w| w.write_all(text.as_bytes()))
+}
+
+pub fn execute(command: BenchCommand) -> Result<(), CliError> {
+    let threads = rayon::current_num_threads();
+    match command {
+        BenchCommand::Forward {
+            chain,
+            steps,
+            repeats,
+            export,
+            json: as_json,
+        } => {
+            let started = Instant::now();
+            let synthetic = SyntheticChain::generate(chain.spec())
+                .map_err(|e| CliError::Failure(e.to_string()))?;
+            let generated = started.elapsed().as_secs_f64();
+            let c = synthetic
+                .chain()
+                .map_err(|e| CliError::Failure(e.to_string()))?;
+            let p0 = synthetic.uniform();
+            let mut p = p0.clone();
+            let mut next = vec![0.0; p.len()];
+            // The first step builds the predecessor lists; it is not timed.
+            c.forward_step(&p, &mut next);
+            let mut times = Vec::with_capacity(repeats);
+            let mut absorbed = 0.0;
+            for _ in 0..repeats.max(1) {
+                p.clone_from(&p0);
+                let t = Instant::now();
+                for _ in 0..steps {
+                    c.forward_step(&p, &mut next);
+                    std::mem::swap(&mut p, &mut next);
+                }
+                times.push(t.elapsed().as_secs_f64());
+                if interrupted() {
+                    return Err(CliError::Interrupted);
+                }
+                absorbed = (0..p.len())
+                    .filter(|&s| c.in_top_event(s, 0))
+                    .map(|s| p[s])
+                    .sum();
+            }
+            let transitions = synthetic.map.stats.transitions.max(
+                (0..synthetic.map.configs())
+                    .map(|n| {
+                        synthetic
+                            .map
+                            .config_rows(crate::space::ConfigId(n as u32))
+                            .entries() as u64
+                    })
+                    .sum(),
+            );
+            let seconds = median(times.clone());
+            if let Some(path) = &export {
+                let every: Vec<crate::space::Cell> =
+                    (0..c.state_count()).map(|s| c.cell(s)).collect();
+                let exported = crate::export::ExportedChain::new(&c, &every, 0);
+                crate::fsutil::write_atomic_with(path, |w| {
+                    crate::export::umb::write(&exported, "synthetic chain", w)
+                })
+                .map_err(|e| CliError::Failure(format!("cannot write {}: {e}", path.display())))?;
+            }
+            report(
+                json!({
+                    "benchmark": "forward",
+                    "states": synthetic.map.state_count(),
+                    "transitions": transitions,
+                    "shuffled": chain.shuffle,
+                    "steps": steps,
+                    "threads": threads,
+                    "repeats": repeats,
+                    "seconds_median": seconds,
+                    "seconds_min": times.iter().copied().fold(f64::INFINITY, f64::min),
+                    "nonzeros_per_second": transitions as f64 * steps as f64 / seconds,
+                    "bytes_per_transition": synthetic.map.rows_bytes() as f64 / transitions as f64,
+                    "p_top_event": absorbed,
+                    "generate_seconds": generated,
+                }),
+                as_json,
+            )
+        }
+        BenchCommand::Bpa {
+            chain,
+            scenario,
+            depth,
+            truncation,
+            node_cap,
+            repeats,
+            json: as_json,
+        } => {
+            let params = BpaParams {
+                event: 0,
+                depth,
+                truncation,
+                node_cap,
+            };
+            let run = |c: &Chain<'_>, label: String| -> Result<serde_json::Value, CliError> {
+                // Warm up: the predecessor lists are built on first use.
+                let _ = bpa::search(c, BpaParams { depth: 1, ..params }, None);
+                let mut times = Vec::new();
+                let mut last = None;
+                for _ in 0..repeats.max(1) {
+                    let t = Instant::now();
+                    let tree = bpa::search(c, params, Some(&INTERRUPTED));
+                    times.push(t.elapsed().as_secs_f64());
+                    if interrupted() {
+                        return Err(CliError::Interrupted);
+                    }
+                    last = Some(tree);
+                }
+                let tree = last.expect("at least one run");
+                let seconds = median(times);
+                Ok(json!({
+                    "benchmark": "bpa",
+                    "chain": label,
+                    "depth": depth,
+                    "truncation": truncation,
+                    "nodes": tree.nodes.len(),
+                    "complete": tree.is_complete(),
+                    "edges_examined": tree.edges_examined,
+                    "seconds_median": seconds,
+                    "edges_per_second": tree.edges_examined as f64 / seconds,
+                    "nodes_per_second": tree.nodes.len() as f64 / seconds,
+                    "bytes_per_node": std::mem::size_of::<crate::bpa::Node>(),
+                    "coverage": tree.coverage.fraction(),
+                }))
+            };
+            let value = match &scenario {
+                Some(path) => {
+                    let model = crate::scenario::load(path)?;
+                    let map = build_map(&model.map_request(), &BuildControl::default(), None)
+                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                    let c = Chain::new(&map, &model.transitions, &model.top_events)
+                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                    run(&c, path.display().to_string())?
+                }
+                None => {
+                    let synthetic = SyntheticChain::generate(chain.spec())
+                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                    let c = synthetic
+                        .chain()
+                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                    run(
+                        &c,
+                        format!("synthetic, {} states", synthetic.map.state_count()),
+                    )?
+                }
+            };
+            report(value, as_json)
+        }
+        BenchCommand::Map {
+            scenario,
+            repeats,
+            json: as_json,
+        } => {
+            let model = crate::scenario::load(&scenario)?;
+            let mut times = Vec::new();
+            let mut stats = None;
+            for _ in 0..repeats.max(1) {
+                let map = build_map(
+                    &model.map_request(),
+                    &BuildControl {
+                        cancel: Some(&INTERRUPTED),
+                        ..Default::default()
+                    },
+                    None,
+                )
+                .map_err(|e| match e {
+                    crate::map::MapError::Cancelled => CliError::Interrupted,
+                    e => CliError::Failure(e.to_string()),
+                })?;
+                times.push(map.stats.seconds);
+                stats = Some(map.stats.clone());
+            }
+            let stats = stats.expect("at least one build");
+            let seconds = median(times);
+            let steps_per_sample = model.system.steps_per_sample(model.dt);
+            report(
+                json!({
+                    "benchmark": "map",
+                    "scenario": model.name,
+                    "threads": threads,
+                    "repeats": repeats,
+                    "cells_mapped": stats.cells_mapped,
+                    "samples": stats.samples,
+                    "seconds_median": seconds,
+                    "samples_per_second": stats.samples as f64 / seconds,
+                    "integrator_steps_per_sample": steps_per_sample,
+                    "integrator_steps_per_second": steps_per_sample.map(|n| n as f64 * stats.samples as f64 / seconds),
+                    "stepping_share": stats.step_seconds / (stats.seconds * threads as f64),
+                }),
+                as_json,
+            )
+        }
+    }
+}
