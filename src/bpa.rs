@@ -255,10 +255,11 @@ fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>)
 /// Siblings in decreasing path probability; ties by state (siblings' states differ), so the
 /// order is reproducible.
 fn sort_siblings(nodes: &mut [Node]) {
-    nodes.sort_unstable_by(|a, b| {
-        b.path_probability
-            .total_cmp(&a.path_probability)
-            .then(a.state.cmp(&b.state))
+    // Path probabilities are positive and finite, so their bits order like the numbers: one
+    // integer key compares faster than `total_cmp` and then the state.
+    nodes.sort_unstable_by_key(|n| {
+        debug_assert!(n.path_probability > 0.0 && n.path_probability.is_finite());
+        (u128::from(!n.path_probability.to_bits()) << 64) | u128::from(n.state)
     });
 }
 

@@ -101,6 +101,10 @@ pub enum Command {
         /// Number of time steps.
         #[arg(long, value_name = "N")]
         steps: usize,
+        /// Report every N-th step (and the last).
+        #[arg(long, value_name = "N", default_value_t = 1,
+              value_parser = clap::value_parser!(u64).range(1..))]
+        every: u64,
         /// The Top Event reported as `top_event` (default: the first one).
         #[arg(long, value_name = "NAME")]
         top_event: Option<String>,
@@ -354,6 +358,7 @@ fn execute(command: Command, session: &Session) -> Result<(), CliError> {
         Command::Forward {
             scenario,
             steps,
+            every,
             top_event,
             format,
             output,
@@ -370,6 +375,11 @@ fn execute(command: Command, session: &Session) -> Result<(), CliError> {
             if interrupted() {
                 return Err(CliError::Interrupted);
             }
+            let last = evolution.last().map_or(0, |s| s.k);
+            let evolution: Vec<_> = evolution
+                .into_iter()
+                .filter(|s| (s.k as u64).is_multiple_of(every) || s.k == last)
+                .collect();
             let ctx = ForwardContext {
                 scenario: &model.name,
                 top_events: model.top_events.iter().map(|t| t.name.clone()).collect(),

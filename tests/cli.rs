@@ -231,6 +231,30 @@ fn text_csv_and_dot_render_the_same_sequences() {
 }
 
 #[test]
+fn forward_every_keeps_every_nth_step_and_the_last() {
+    let all = run_json(&["forward", DRIFT, "--steps", "10", "--format", "json"]);
+    let some = run_json(&[
+        "forward", DRIFT, "--steps", "10", "--every", "4", "--format", "json",
+    ]);
+    let ks: Vec<u64> = some["steps"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["k"].as_u64().unwrap())
+        .collect();
+    assert_eq!(ks, [0, 4, 8, 10]);
+    for s in some["steps"].as_array().unwrap() {
+        let k = s["k"].as_u64().unwrap() as usize;
+        assert_eq!(s, &all["steps"][k], "step {k} is the full run's step {k}");
+    }
+    let zero = ccmt()
+        .args(["forward", DRIFT, "--steps", "3", "--every", "0"])
+        .output()
+        .unwrap();
+    assert_eq!(zero.status.code(), Some(2));
+}
+
+#[test]
 fn forward_json_gives_the_event_and_sinks_per_step() {
     let v = run_json(&["forward", DRIFT, "--steps", "200", "--format", "json"]);
     let steps = v["steps"].as_array().unwrap();

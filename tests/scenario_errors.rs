@@ -100,3 +100,33 @@ fn a_directory_and_a_missing_file_are_input_errors() {
         assert!(stderr.starts_with(&format!("error: {arg}: ")), "{stderr}");
     }
 }
+
+/// A 100 MB file is refused from its size, before it is read (a sparse file: no disk used).
+#[test]
+fn a_100_mb_file_is_refused_before_it_is_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("huge.toml");
+    let file = std::fs::File::create(&path).unwrap();
+    file.set_len(100 * 1024 * 1024).unwrap();
+    drop(file);
+    let expected = format!(
+        "error: {}: the file is 104857600 bytes; a scenario is at most 16777216 bytes",
+        path.display()
+    );
+    for command in [["check"], ["run"]] {
+        let output = Command::cargo_bin("ccmt")
+            .unwrap()
+            .args(command)
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert_eq!(output.status.code(), Some(2), "{command:?}");
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert_eq!(stderr.trim(), expected, "{command:?}");
+    }
+    // The explorer's reader says the same.
+    let err = ccmt::tui::editor::ScenarioDocument::open(&path)
+        .err()
+        .unwrap();
+    assert_eq!(format!("error: {err}"), expected);
+}

@@ -304,7 +304,11 @@ fn quitting_during_a_job_ends_it() {
     assert!(app.busy());
     app.handle(key(KeyCode::Char('q')));
     assert!(app.quit, "no unsaved edits: q quits at once");
+    let asked = Instant::now();
+    // The requirement is 200 ms; the margin is for a loaded test machine. The time it took is
+    // printed (`--nocapture`) and recorded in docs/performance.md.
     assert!(app.shutdown(Duration::from_millis(2000)), "the job ended");
+    eprintln!("the map job ended {:?} after the quit", asked.elapsed());
     assert!(!app.busy());
     drop(rx);
 }
@@ -514,4 +518,203 @@ fn selection_is_reverse_video_not_colour_alone() {
             );
         }
     }
+}
+
+/// Types `value` into the editor field at `key` and returns what the editor says about it.
+fn editor_problem(app: &mut App, key_path: &str, value: &str) -> String {
+    let at = app
+        .fields
+        .iter()
+        .position(|f| f.key.to_string() == key_path)
+        .unwrap_or_else(|| panic!("no editor field `{key_path}`"));
+    app.editor.selected = at;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    app.handle(key(KeyCode::Enter));
+    for _ in 0..40 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    for c in value.chars() {
+        app.handle(key(KeyCode::Char(c)));
+    }
+    let problem = app.editor.editing.as_ref().unwrap().problem.clone();
+    app.handle(key(KeyCode::Esc));
+    problem.unwrap_or_else(|| panic!("`{key_path}` = {value} was accepted"))
+}
+
+/// What `ccmt check` says about a file, without its `file:line:col: ` prefix.
+fn check_message(text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("edited.toml");
+    std::fs::write(&path, text).unwrap();
+    let out = assert_cmd::Command::cargo_bin("ccmt")
+        .unwrap()
+        .arg("check")
+        .arg(&path)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr).trim().to_string();
+    let at = stderr.find('`').unwrap_or_else(|| panic!("{stderr}"));
+    stderr[at..].to_string()
+}
+
+#[test]
+fn the_editor_refuses_with_the_same_words_as_the_command_line() {
+    // (scenario, field, typed value, the same edit made to the file's text)
+    let cases = [
+        (
+            DRIFT,
+            "variables[1].upper",
+            "-5",
+            ("upper = 10", "upper = -5"),
+        ),
+        (
+            DRIFT,
+            "variables[1].cells",
+            "0",
+            ("cells = 10", "cells = 0"),
+        ),
+        (DRIFT, "time.dt", "0", ("dt = 1.0 ", "dt = 0 ")),
+        (
+            DRIFT,
+            "analysis.truncation",
+            "2",
+            ("truncation = 1e-9", "truncation = 2"),
+        ),
+        (DRIFT, "analysis.depth", "0", ("depth = 6", "depth = 0")),
+        (
+            DRIFT,
+            "components[1].per_step[1][2]",
+            "-0.1",
+            ("[\"rest\", 1e-3, 1e-4]", "[\"rest\", -0.1, 1e-4]"),
+        ),
+        (
+            DRIFT,
+            "components[1].per_step[3][3]",
+            "0.5",
+            ("[0, 0, 1],", "[0, 0, 0.5],"),
+        ),
+        (
+            "scenarios/paper-baseline.toml",
+            "system.strong_brake_clearance",
+            "30",
+            (
+                "strong_brake_clearance = 10.0",
+                "strong_brake_clearance = 30",
+            ),
+        ),
+        (
+            "scenarios/paper-baseline.toml",
+            "system.speed_limit",
+            "-15",
+            ("speed_limit = 15.0", "speed_limit = -15"),
+        ),
+    ];
+    for (scenario, field, value, (from, to)) in cases {
+        let (mut app, _rx) = open(Path::new(scenario));
+        let in_editor = editor_problem(&mut app, field, value);
+        let text = std::fs::read_to_string(scenario).unwrap();
+        assert_eq!(text.matches(from).count(), 1, "`{from}` in {scenario}");
+        let on_command_line = check_message(&text.replace(from, to));
+        assert_eq!(in_editor, on_command_line, "{scenario}: {field} = {value}");
+        assert!(app.shutdown(Duration::from_secs(5)));
+    }
+}
+
+/// The drift system, except that it panics on the points of one cell.
+struct PanicsInCell3(std::sync::Arc<dyn ccmt::system::System>);
+
+impl ccmt::system::System for PanicsInCell3 {
+    fn kind(&self) -> &'static str {
+        self.0.kind()
+    }
+    fn fingerprint(&self) -> String {
+        self.0.fingerprint()
+    }
+    fn step(&self, dt: f64, state: &mut [f64], modes: &mut [u32], components: &[u32]) {
+        if (2.0..3.0).contains(&state[0]) {
+            panic!("the model gave up at x = {}", state[0]);
+        }
+        self.0.step(dt, state, modes, components);
+    }
+}
+
+#[test]
+fn a_simulator_panic_fails_the_job_keeps_the_explorer_up_and_caches_nothing() {
+    let cache = tempfile::tempdir().unwrap();
+    let (tx, rx) = mpsc::channel();
+    let (doc, mut model) = ScenarioDocument::open(Path::new(DRIFT)).unwrap();
+    model.system = std::sync::Arc::new(PanicsInCell3(model.system.clone()));
+    let mut app = App::with_cache(
+        doc,
+        model,
+        Keymap::default_keys(),
+        tx,
+        Some(cache.path().to_path_buf()),
+    );
+    settle(&mut app, &rx);
+    assert_eq!(app.status, "the map build failed");
+    assert!(app.map.is_none() && app.analysis.is_none());
+    let Some(Popup::Message { text, .. }) = &app.popup else {
+        panic!("no message: {:?}", app.popup);
+    };
+    // The cell (1-based, as the paper prints it), the sample and the panic's own words.
+    assert!(text.contains("in cell [3 "), "{text}");
+    assert!(text.contains("sample 1 of 4"), "{text}");
+    assert!(text.contains("the model gave up at x = 2.125"), "{text}");
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("Map build failed"), "{s}");
+    // Nothing was cached, so the next open cannot trust a map of a failed build.
+    let cached = common::files_under(cache.path());
+    assert!(cached.is_empty(), "{cached:?}");
+    // The explorer still answers: the message closes and the help opens.
+    press(&mut app, &rx, KeyCode::Esc);
+    assert!(app.popup.is_none());
+    press(&mut app, &rx, KeyCode::Char('?'));
+    assert!(app.popup.is_some());
+    assert!(!app.quit);
+}
+
+#[test]
+fn a_failure_rate_written_as_an_expression_is_an_editable_live_field() {
+    let (mut app, rx) = open(Path::new("scenarios/holdup-tank.toml"));
+    settle(&mut app, &rx);
+    let builds = app.counters.map_builds;
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.group == "Component P1" && f.label == "rate working → stuck on")
+        .unwrap_or_else(|| {
+            panic!(
+                "{:?}",
+                app.fields.iter().map(|f| &f.label).collect::<Vec<_>>()
+            )
+        });
+    assert!(app.fields[field].live);
+    app.editor.selected = field;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    press(&mut app, &rx, KeyCode::Enter);
+    assert_eq!(app.editor.editing.as_ref().unwrap().input.value(), "1/438");
+    for _ in 0..5 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    keys(&mut app, &rx, "1/219");
+    press(&mut app, &rx, KeyCode::Enter);
+    assert!(app.editor.editing.is_none(), "accepted");
+    assert_eq!(
+        app.counters.map_builds, builds,
+        "a rate never re-runs the simulator"
+    );
+    assert!(app.analysis_is_current());
+    // Permanent failures from `working` at total rate Λ over dt: P(→ stuck on) is
+    // λ_on / Λ · (1 - e^{-Λ dt}) (SPEC §2), with dt = 1/6 h.
+    let (on, off, dt) = (1.0 / 219.0, 1.0 / 438.0, 1.0 / 6.0);
+    let expected = on / (on + off) * (1.0 - f64::exp(-(on + off) * dt));
+    let p = app.model.components[0].matrix.get(0, 1);
+    assert!((p - expected).abs() < 1e-15, "{p} vs {expected}");
+    assert!(
+        app.document
+            .text()
+            .contains(r#"rates = [[0, "1/219", "1/438"]"#)
+    );
 }

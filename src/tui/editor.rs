@@ -224,8 +224,13 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
                 for (r, row) in rows.iter().enumerate() {
                     let Some(row) = row.as_array() else { continue };
                     for (c, entry) in row.iter().enumerate() {
-                        // "rest" follows from the row; rates on the diagonal are zero.
-                        let numeric = entry.as_float().is_some() || entry.as_integer().is_some();
+                        // "rest" follows from the row; rates on the diagonal are zero. An
+                        // expression ("1/438") is a number too.
+                        let numeric = entry.as_float().is_some()
+                            || entry.as_integer().is_some()
+                            || entry
+                                .as_str()
+                                .is_some_and(|t| crate::scenario::de::parse_expression(t).is_ok());
                         if !numeric || (matrix == "rates" && r == c) {
                             continue;
                         }

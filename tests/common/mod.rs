@@ -186,3 +186,17 @@ pub fn tool_missing(message: &str) {
     }
     eprintln!("skipped: {message}");
 }
+
+/// Every file under a directory, recursively.
+pub fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = Vec::new();
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.is_dir() {
+            out.extend(files_under(&path));
+        } else {
+            out.push(path);
+        }
+    }
+    out
+}

@@ -140,7 +140,10 @@ impl VehicleParams {
         let meta = std::fs::metadata(&path).map_err(|e| {
             Problem::new(
                 key.clone(),
-                format!("cannot read vehicle file {origin}: {e}"),
+                format!(
+                    "cannot read vehicle file {origin}: {e}; the path is relative to the \
+                     scenario's folder (leave `vehicle` out for the built-in 2009 Lincoln MKS)"
+                ),
             )
         })?;
         if meta.len() > MAX_VEHICLE_BYTES {
