@@ -129,7 +129,7 @@ pub struct Tree {
 pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>) -> Tree {
     let started = Instant::now();
     let eps = params.truncation;
-    let keep = |p: f64| p > 0.0 && p >= eps;
+    let keep = move |p: f64| p > 0.0 && p >= eps;
     let exact_by_depth = chain.first_passage(params.event, params.depth);
     let mut nodes: Vec<Node> = Vec::new();
     let mut stop = None;
@@ -157,6 +157,9 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
     }
     nodes.extend(level);
     let roots = 0..nodes.len();
+    // Nodes and path probability kept per depth, summed in the order of the node array.
+    let mut kept = Kept::default();
+    kept.add(1, &nodes);
 
     let mut current = roots.clone();
     let mut depth = 1;
@@ -177,24 +180,25 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
         let branching = nodes.len() as f64 / (nodes.len() - current.len()).max(1) as f64;
         let expect = (current.len() as f64 * branching.max(1.0)) as u64;
         nodes.reserve(expect.min(cap.saturating_sub(nodes.len() as u64)) as usize);
-        for (done, &i) in order.iter().enumerate() {
-            let i = i as usize;
+        for (done, parent) in order.iter().enumerate() {
+            let i = parent.index as usize;
             if done % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 stop = Some(Stop::Cancelled);
                 break 'levels;
             }
-            let parent = nodes[i];
             // The children go straight to the end of the array, then are sorted in place.
             let first = nodes.len();
-            chain.for_each_predecessor(parent.state as usize, |pred, q| {
-                edges += 1;
-                let path = parent.path_probability * q;
+            // Everything the closure reads is copied in, so the hot loop keeps it in registers
+            // rather than reloading it around every push.
+            let (from, out) = (parent.path_probability, &mut nodes);
+            let visited = chain.for_each_predecessor(parent.state as usize, move |pred, q| {
+                let path = from * q;
                 if keep(path) {
-                    nodes.push(Node::new(pred, i as u32, depth, q, path));
-                } else {
-                    pruned += 1;
+                    out.push(Node::new(pred, i as u32, depth, q, path));
                 }
             });
+            edges += visited;
+            pruned += visited - (nodes.len() - first) as u64;
             sort_siblings(&mut nodes[first..]);
             let full = nodes.len() as u64 > cap;
             if full {
@@ -202,6 +206,7 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
             }
             nodes[i].first_child = first as u32;
             nodes[i].child_count = (nodes.len() - first) as u32;
+            kept.add(depth, &nodes[first..]);
             if full {
                 stop = Some(Stop::NodeCap { cap, depth });
                 break 'levels;
@@ -210,7 +215,7 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
         current = next_start..nodes.len();
     }
 
-    let coverage = coverage(chain, &nodes, &exact_by_depth);
+    let coverage = coverage(chain, &kept, &exact_by_depth);
     Tree {
         params,
         nodes,
@@ -223,17 +228,31 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
     }
 }
 
-/// The indices (`first + k`) of a level's nodes ordered by state: a counting sort over the
-/// states when the level is large next to the state space, a comparison sort otherwise.
-fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>) -> Vec<u32> {
+/// A node of the level being expanded, copied out so that the expansion reads the level
+/// front to back instead of fetching each parent from the node array at random.
+#[derive(Clone, Copy)]
+struct Parent {
+    index: u32,
+    state: u64,
+    path_probability: f64,
+}
+
+/// A level's nodes (`first + k`) ordered by state: a counting sort over the states when the
+/// level is large next to the state space, a comparison sort otherwise.
+fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>) -> Vec<Parent> {
+    let parent = |k: usize, n: &Node| Parent {
+        index: (first + k) as u32,
+        state: n.state,
+        path_probability: n.path_probability,
+    };
     if level.len() < states / 8 {
-        let mut keyed: Vec<(u64, u32)> = level
+        let mut out: Vec<Parent> = level
             .iter()
             .enumerate()
-            .map(|(k, n)| (n.state, (first + k) as u32))
+            .map(|(k, n)| parent(k, n))
             .collect();
-        keyed.sort_unstable();
-        return keyed.into_iter().map(|(_, i)| i).collect();
+        out.sort_unstable_by_key(|p| (p.state, p.index));
+        return out;
     }
     buckets.clear();
     buckets.resize(states + 1, 0);
@@ -243,13 +262,39 @@ fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>)
     for s in 0..states {
         buckets[s + 1] += buckets[s];
     }
-    let mut order = vec![0u32; level.len()];
+    let empty = Parent {
+        index: 0,
+        state: 0,
+        path_probability: 0.0,
+    };
+    let mut out = vec![empty; level.len()];
     for (k, n) in level.iter().enumerate() {
         let slot = &mut buckets[n.state as usize];
-        order[*slot as usize] = (first + k) as u32;
+        out[*slot as usize] = parent(k, n);
         *slot += 1;
     }
-    order
+    out
+}
+
+/// Nodes and path probability kept, per depth.
+#[derive(Default)]
+struct Kept {
+    nodes: Vec<u64>,
+    probability: Vec<f64>,
+}
+
+impl Kept {
+    fn add(&mut self, depth: usize, nodes: &[Node]) {
+        if self.nodes.len() < depth {
+            self.nodes.resize(depth, 0);
+            self.probability.resize(depth, 0.0);
+        }
+        self.nodes[depth - 1] += nodes.len() as u64;
+        let sum = &mut self.probability[depth - 1];
+        for n in nodes {
+            *sum += n.path_probability;
+        }
+    }
 }
 
 /// Siblings in decreasing path probability; ties by state (siblings' states differ), so the
@@ -263,14 +308,14 @@ fn sort_siblings(nodes: &mut [Node]) {
     });
 }
 
-fn coverage(chain: &Chain<'_>, nodes: &[Node], exact_by_depth: &[Vec<f64>]) -> Coverage {
-    let mut per_depth: Vec<DepthCoverage> = exact_by_depth
+fn coverage(chain: &Chain<'_>, kept: &Kept, exact_by_depth: &[Vec<f64>]) -> Coverage {
+    let per_depth: Vec<DepthCoverage> = exact_by_depth
         .iter()
         .enumerate()
         .map(|(d, f)| DepthCoverage {
             depth: d + 1,
-            nodes: 0,
-            kept: 0.0,
+            nodes: kept.nodes.get(d).copied().unwrap_or(0),
+            kept: kept.probability.get(d).copied().unwrap_or(0.0),
             exact: f
                 .iter()
                 .enumerate()
@@ -279,11 +324,6 @@ fn coverage(chain: &Chain<'_>, nodes: &[Node], exact_by_depth: &[Vec<f64>]) -> C
                 .sum(),
         })
         .collect();
-    for node in nodes {
-        let slot = &mut per_depth[node.depth as usize - 1];
-        slot.nodes += 1;
-        slot.kept += node.path_probability;
-    }
     Coverage {
         kept: per_depth.iter().map(|d| d.kept).sum(),
         exact: per_depth.iter().map(|d| d.exact).sum(),

@@ -386,15 +386,21 @@ impl<'a> Chain<'a> {
     }
 
     /// Calls `visit(predecessor, q)` for every live state that reaches `state` in one step,
-    /// with `q(state | predecessor)`.
-    pub fn for_each_predecessor(&self, state: usize, mut visit: impl FnMut(usize, f64)) {
+    /// with `q(state | predecessor)`; returns how many it visited.
+    pub fn for_each_predecessor(&self, state: usize, mut visit: impl FnMut(usize, f64)) -> u64 {
         let reverse = self.reverse();
         let (region, config) = self.split(state);
+        let inv_samples = self.inv_samples;
+        let mut visited = 0;
         for step in self.transitions.predecessors(config) {
             let base = step.config.0 as usize * self.regions;
-            reverse[step.config.0 as usize].for_each_in_row(region as usize, |source, count| {
-                visit(base + source as usize, self.q(count, step.probability));
-            });
+            let h = step.probability;
+            // The same product as `q`, from values held in registers.
+            visited += reverse[step.config.0 as usize]
+                .for_each_in_row(region as usize, |source, count| {
+                    visit(base + source as usize, f64::from(count) * inv_samples * h)
+                });
         }
+        visited as u64
     }
 }

@@ -131,11 +131,13 @@ impl Sell {
 
     /// Calls `f(column, count)` for every entry of row `r`, in column order.
     #[inline]
-    pub fn for_each_in_row(&self, r: usize, mut f: impl FnMut(u32, u32)) {
+    /// Calls `f(column, count)` for each entry of row `r`; returns the number of entries.
+    pub fn for_each_in_row(&self, r: usize, mut f: impl FnMut(u32, u32)) -> usize {
         let p = self.place[r] as usize;
         let (c, lane) = (p / LANES, p % LANES);
         let (a, b) = (self.offset[c] as usize, self.offset[c + 1] as usize);
-        let mut k = a + lane;
+        let start = a + lane;
+        let mut k = start;
         match &self.count {
             SellCounts::Small(counts) => {
                 while k < b && counts[k] > 0 {
@@ -150,6 +152,7 @@ impl Sell {
                 }
             }
         }
+        (k - start) / LANES
     }
 
     /// `(column, count)` of row `r`.
