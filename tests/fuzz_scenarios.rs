@@ -5,6 +5,8 @@
 //!
 //! * documents assembled from the scenario vocabulary: the real tables and keys, a few wrong
 //!   ones, and values of every TOML type including NaN, infinities, huge and negative numbers;
+//! * drift scenarios built to be valid, of random shape (variables, components, points,
+//!   extent, event band, depth, truncation), so that the engine itself is exercised;
 //! * the shipped scenarios mutated: lines deleted, duplicated, swapped or replaced, numbers
 //!   changed, bytes flipped, the file truncated anywhere (what a killed writer leaves);
 //! * random bytes and random TOML-like text.
@@ -16,6 +18,7 @@
 //! CI runs a short pass (`CCMT_FUZZ_CASES`, default 256 per generator). The long run keeps
 //! generating fresh cases for a number of seconds and prints how many it ran:
 //! `CCMT_FUZZ_SECONDS=1200 cargo test --release --test fuzz_scenarios -- --nocapture`.
+//! `CCMT_FUZZ_SHOW_REFUSALS=1` prints every refusal, to see what a generator produces.
 
 use std::path::Path;
 use std::sync::mpsc;
@@ -58,6 +61,9 @@ fn pipeline(bytes: &[u8]) -> Result<Fate, String> {
             let message = e.to_string();
             if !message.starts_with(&path.display().to_string()) || message.len() < 20 {
                 return Err(format!("an error that does not say where: {message:?}"));
+            }
+            if std::env::var_os("CCMT_FUZZ_SHOW_REFUSALS").is_some() {
+                eprintln!("refused: {message}");
             }
             return Ok(Fate::Refused);
         }
@@ -300,6 +306,100 @@ fn document() -> impl Strategy<Value = Vec<u8>> {
         })
 }
 
+// ---- random valid scenarios of the drift system ----
+
+/// A drift scenario built to be valid, so that the engine behind the reader is exercised on
+/// many shapes: 1-3 variables, 0-2 components with 2-3 states, grids of 1-4 points, either
+/// extent, an event on a band of the first variable, random depth and truncation.
+fn drift_scenario() -> impl Strategy<Value = Vec<u8>> {
+    let variable = (
+        -10i32..10,
+        1i32..20,
+        1u32..12,
+        -3.0f64..3.0,
+        0.0f64..1.0,
+        1u32..5,
+    );
+    let component = (
+        2usize..4,
+        prop::collection::vec(prop::sample::select(vec![0.0, 1e-3, 0.05, 0.45]), 9),
+        prop::collection::vec(0.25f64..3.0, 3),
+    );
+    (
+        prop::collection::vec(variable, 1..4),
+        prop::collection::vec(component, 0..3),
+        prop::sample::select(vec!["0.5", "1.0", "2/3", "2"]),
+        any::<bool>(),
+        (0.0f64..1.0, 0.0f64..1.0, 0.0f64..1.0),
+        (1usize..6, prop::sample::select(vec!["1e-12", "1e-6", "0.01", "1e-300"])),
+    )
+        .prop_map(|(vars, comps, dt, full, (start, lo, width), (depth, eps))| {
+            let mut t = String::from("name = \"fuzzed drift\"\n\n[system]\nkind = \"drift\"\n");
+            let names: Vec<String> = (0..vars.len()).map(|i| format!("v{i}")).collect();
+            let list = |f: &dyn Fn(usize) -> String| {
+                (0..vars.len()).map(f).collect::<Vec<_>>().join(", ")
+            };
+            t += &format!("velocity = {{ {} }}\n", list(&|i| format!("{} = {}", names[i], vars[i].3)));
+            t += &format!("decay = {{ {} }}\n", list(&|i| format!("{} = {}", names[i], vars[i].4)));
+            if !comps.is_empty() {
+                let factors: Vec<String> = comps
+                    .iter()
+                    .enumerate()
+                    .map(|(j, (n, _, f))| {
+                        let f: Vec<String> = f[..*n].iter().map(|x| x.to_string()).collect();
+                        format!("c{j} = [{}]", f.join(", "))
+                    })
+                    .collect();
+                t += &format!("speed_factor = {{ {} }}\n", factors.join(", "));
+            }
+            t += &format!("\n[time]\ndt = \"{dt}\"\nunit = \"s\"\n");
+            for (i, (lower, w, cells, ..)) in vars.iter().enumerate() {
+                t += &format!(
+                    "\n[[variables]]\nname = \"{}\"\nunit = \"m\"\nlower = {lower}\nupper = {}\ncells = {cells}\n",
+                    names[i],
+                    lower + w
+                );
+            }
+            for (j, (n, off, _)) in comps.iter().enumerate() {
+                let states: Vec<String> = (0..*n).map(|k| format!("\"s{k}\"")).collect();
+                let rows: Vec<String> = (0..*n)
+                    .map(|r| {
+                        let row: Vec<String> = (0..*n)
+                            .map(|c| if r == c { "\"rest\"".into() } else { off[r * 3 + c].to_string() })
+                            .collect();
+                        format!("[{}]", row.join(", "))
+                    })
+                    .collect();
+                t += &format!(
+                    "\n[[components]]\nname = \"c{j}\"\nstates = [{}]\nper_step = [{}]\n",
+                    states.join(", "),
+                    rows.join(", ")
+                );
+            }
+            t += &format!(
+                "\n[quadrature]\npoints = {{ {} }}\n",
+                list(&|i| format!("{} = {}", names[i], vars[i].5))
+            );
+            if full {
+                t += "\n[map]\nextent = \"full\"\n";
+            }
+            let at = |i: usize, u: f64| f64::from(vars[i].0) + u * f64::from(vars[i].1) * 0.999;
+            t += &format!(
+                "\n[initial]\nstate = {{ {} }}\n",
+                list(&|i| format!("{} = {}", names[i], at(i, start)))
+            );
+            let (v0, w0) = (f64::from(vars[0].0), f64::from(vars[0].1));
+            let from = v0 + lo * w0;
+            let to = (from + width * w0).min(v0 + w0);
+            t += &format!(
+                "\n[top_event]\nname = \"band\"\nbounds = {{ {} = [{from}, {to}] }}\n",
+                names[0]
+            );
+            t += &format!("\n[analysis]\ndepth = {depth}\ntruncation = {eps}\n");
+            t.into_bytes()
+        })
+}
+
 // ---- the shipped scenarios, mutated ----
 
 #[derive(Debug, Clone)]
@@ -459,6 +559,11 @@ fn noise() -> impl Strategy<Value = Vec<u8>> {
 #[test]
 fn documents_from_the_vocabulary() {
     fuzz("vocabulary", document());
+}
+
+#[test]
+fn random_drift_scenarios() {
+    fuzz("drift", drift_scenario());
 }
 
 #[test]
