@@ -730,10 +730,11 @@ fn check_text(model: &Model) -> String {
     let a = model.analysis;
     let _ = writeln!(
         out,
-        "Analysis     depth {}, truncation {}, node cap {}",
+        "Analysis     depth {}, truncation {}, node cap {}, chart horizon {} steps",
         a.depth,
         fmt_probability(a.truncation),
-        a.node_cap
+        a.node_cap,
+        a.horizon
     );
     out.push_str("OK\n");
     out

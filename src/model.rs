@@ -20,6 +20,11 @@ use crate::topevent::TopEvent;
 
 /// Default cap on BPA tree nodes.
 pub const DEFAULT_NODE_CAP: u64 = 10_000_000;
+/// Steps of forward evolution in the explorer's chart when a scenario gives none: 60 s for the
+/// paper's car (2/3 s steps), long enough for it to reach the target from the start.
+pub const DEFAULT_HORIZON: usize = 90;
+/// The longest chart: forward evolution keeps one row of figures per step.
+pub const MAX_HORIZON: usize = 1_000_000;
 
 /// Largest number of sample points per cell.
 pub const MAX_SAMPLES_PER_CELL: u64 = 1 << 24;
@@ -99,6 +104,8 @@ pub struct Analysis {
     pub depth: usize,
     pub truncation: f64,
     pub node_cap: u64,
+    /// Steps of forward evolution the explorer's chart shows.
+    pub horizon: usize,
 }
 
 /// A rough upper bound of the memory a map build needs.
@@ -1134,9 +1141,19 @@ fn analysis(doc: &AnalysisDoc) -> Result<Analysis, Problem> {
             format!("node_cap {cap} must be a whole number >= 1"),
         ));
     }
+    let horizon = doc.horizon.unwrap_or(DEFAULT_HORIZON as i64);
+    if !(1..=MAX_HORIZON as i64).contains(&horizon) {
+        return Err(Problem::new(
+            key.key("horizon"),
+            format!(
+                "horizon {horizon} is not valid; the chart's horizon is a whole number of steps from 1 to {MAX_HORIZON}"
+            ),
+        ));
+    }
     Ok(Analysis {
         depth: doc.depth as usize,
         truncation: eps,
         node_cap: cap as u64,
+        horizon: horizon as usize,
     })
 }

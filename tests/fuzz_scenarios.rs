@@ -253,7 +253,7 @@ fn key() -> impl Strategy<Value = String> {
             "name", "description", "kind", "velocity", "speed_factor", "step", "vehicle", "dt",
             "unit", "label", "lower", "upper", "cells", "states", "per_step", "rates",
             "rate_unit", "points", "random", "seed", "extent", "state", "cell", "components",
-            "modes", "probability", "bounds", "sinks", "depth", "truncation", "node_cap", "x",
+            "modes", "probability", "bounds", "sinks", "depth", "truncation", "node_cap", "horizon", "x",
             "u", "level", "governor", "brake", "time_gap", "light_brake_clearance",
             "strong_brake_clearance", "speed_limit", "target_x", "brake_component",
             "brake_delivery", "flow", "high", "low",

@@ -718,3 +718,32 @@ fn a_failure_rate_written_as_an_expression_is_an_editable_live_field() {
             .contains(r#"rates = [[0, "1/219", "1/438"]"#)
     );
 }
+
+#[test]
+fn the_chart_horizon_is_a_live_field() {
+    let (mut app, rx) = open(Path::new("scenarios/holdup-tank.toml"));
+    settle(&mut app, &rx);
+    let steps = |app: &App| ccmt::tui::app::curve(app.analysis.as_ref().unwrap()).len();
+    assert_eq!(
+        steps(&app),
+        6001,
+        "the tank's chart runs 6000 steps, to 1000 h"
+    );
+    let builds = app.counters.map_builds;
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.key.to_string() == "analysis.horizon")
+        .unwrap();
+    app.editor.selected = field;
+    app.focus = ccmt::tui::app::Focus::Editor;
+    press(&mut app, &rx, KeyCode::Enter);
+    for _ in 0..4 {
+        app.handle(key(KeyCode::Backspace));
+    }
+    keys(&mut app, &rx, "120");
+    press(&mut app, &rx, KeyCode::Enter);
+    assert_eq!(app.counters.map_builds, builds, "the map stays");
+    assert!(app.analysis_is_current());
+    assert_eq!(steps(&app), 121);
+}

@@ -113,4 +113,6 @@ pub struct AnalysisDoc {
     pub depth: i64,
     pub truncation: Real,
     pub node_cap: Option<i64>,
+    /// Steps of forward evolution the explorer's chart shows.
+    pub horizon: Option<i64>,
 }

@@ -24,10 +24,6 @@ use crate::jobs::{self, Analysis, Job, JobKind};
 use crate::map::{Map, MapError};
 use crate::model::Model;
 
-/// Steps of forward evolution behind the chart: 60 s for the paper's car (2/3 s steps), long
-/// enough for it to reach the target from the start.
-pub const FORWARD_STEPS: usize = 90;
-
 /// Largest tree whose nodes can all be expanded at once.
 pub const EXPAND_ALL_LIMIT: usize = 1_000_000;
 
@@ -245,10 +241,11 @@ impl App {
             .map(|c| format!("{:?}", c.matrix))
             .collect();
         format!(
-            "{}\nh={}\nparams={:?}\nforward={FORWARD_STEPS}",
+            "{}\nh={}\nparams={:?}\nforward={}",
             self.model.map_inputs(),
             h.join(";"),
-            self.params()
+            self.params(),
+            self.model.analysis.horizon
         )
     }
 
@@ -323,7 +320,8 @@ impl App {
         let signature = self.signature();
         let tx = self.tx.clone();
         let job = Job::spawn(JobKind::Analysis, move |id, control| {
-            let result = jobs::analyse(&model, &map, params, FORWARD_STEPS, control);
+            let horizon = model.analysis.horizon;
+            let result = jobs::analyse(&model, &map, params, horizon, control);
             let _ = tx.send(AppEvent::AnalysisDone {
                 job: id,
                 signature,

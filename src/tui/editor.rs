@@ -322,6 +322,7 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
         for (key, kind) in [
             ("depth", FieldKind::Integer),
             ("truncation", FieldKind::Probability),
+            ("horizon", FieldKind::Integer),
             ("node_cap", FieldKind::Integer),
         ] {
             if a.get(key).is_some() {
