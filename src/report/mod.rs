@@ -218,8 +218,15 @@ pub fn fmt_probability(p: f64) -> String {
         return "0".to_string();
     }
     if p.abs() >= 1e-3 && p.abs() < 1e4 {
-        let s = format!("{p:.4}");
-        let s = s.trim_end_matches('0').trim_end_matches('.');
+        // Four significant digits below 1, as the exponent form below gives (0.004816, not
+        // 0.0048); four decimals from 1 up (sums of probabilities such as the coverage).
+        let decimals = (3 - p.abs().log10().floor() as i32).max(4) as usize;
+        let s = format!("{p:.decimals$}");
+        let s = if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &s
+        };
         return s.to_string();
     }
     let s = format!("{p:.3e}");
@@ -293,6 +300,13 @@ mod tests {
         assert_eq!(fmt_probability(2e-7), "2e-7");
         assert_eq!(fmt_probability(1.0 / 3.0 * 1e-7), "3.333e-8");
         assert_eq!(fmt_probability(1.0), "1");
+        // Four significant digits across the fixed-point range too.
+        assert_eq!(fmt_probability(0.004816), "0.004816");
+        assert_eq!(fmt_probability(0.485381), "0.4854");
+        assert_eq!(fmt_probability(0.0012346), "0.001235");
+        assert_eq!(fmt_probability(0.99996), "1");
+        assert_eq!(fmt_probability(12.5), "12.5");
+        assert_eq!(fmt_probability(22.02384), "22.0238");
         assert_eq!(fmt_probability(0.0), "0");
         assert_eq!(fmt_number(-5.0), "-5");
         assert_eq!(fmt_number(std::f64::consts::PI / 3.0), "1.047198");
