@@ -4,18 +4,10 @@
 //! a difference, sqrt(h1² + h2²) for 95 % half-widths h1 and h2, widened to 99.9 % (× 3.29 /
 //! 1.96) because 18 differences are looked at.
 
+mod common;
+
 use ccmt::model::Model;
 use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
-use ccmt::scenario;
-
-fn tank() -> (Model, Start) {
-    let text = std::fs::read_to_string("scenarios/holdup-tank.toml").unwrap();
-    let text = text.replacen("dt = \"1/6\"", "dt = 10", 1);
-    let parsed = scenario::parse("tank.toml", &text, std::path::Path::new(".")).unwrap();
-    let model = Model::from_parsed(&parsed).unwrap();
-    let start = Start::from_scenario(&parsed, &model);
-    (model, start)
-}
 
 fn run(model: &Model, start: &Start, seed: u64, bias: f64) -> Simulation {
     simulate(
@@ -35,7 +27,7 @@ fn run(model: &Model, start: &Start, seed: u64, bias: f64) -> Simulation {
 
 #[test]
 fn biased_and_plain_sampling_agree_on_the_tank() {
-    let (model, start) = tank();
+    let (model, start) = common::tank_with_10_h_steps();
     let plain = run(&model, &start, 1, 1.0);
     for (bias, seed) in [(3.0, 2), (0.5, 3)] {
         let biased = run(&model, &start, seed, bias);
@@ -63,7 +55,7 @@ fn biased_and_plain_sampling_agree_on_the_tank() {
 fn raising_the_rates_helps_where_failures_are_rare() {
     // Dry-out by 100 h needs three failures: plain sampling sees it in about 0.5 % of the runs;
     // with the rates tripled the weighted estimate is several times more precise.
-    let (model, start) = tank();
+    let (model, start) = common::tank_with_10_h_steps();
     let plain = run(&model, &start, 4, 1.0);
     let biased = run(&model, &start, 5, 3.0);
     let (a, b) = (

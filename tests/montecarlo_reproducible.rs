@@ -3,19 +3,10 @@
 //! parallel task too); another seed gives other figures. Checked on the tank, plain and
 //! biased, and on the biased car.
 
-use ccmt::model::Model;
+mod common;
+
 use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
 use ccmt::scenario;
-
-/// The shipped tank with a 10 h step: the same system and failure laws, fewer checks.
-fn tank() -> (Model, Start) {
-    let text = std::fs::read_to_string("scenarios/holdup-tank.toml").unwrap();
-    let text = text.replacen("dt = \"1/6\"", "dt = 10", 1);
-    let parsed = scenario::parse("tank.toml", &text, std::path::Path::new(".")).unwrap();
-    let model = Model::from_parsed(&parsed).unwrap();
-    let start = Start::from_scenario(&parsed, &model);
-    (model, start)
-}
 
 fn on_threads(threads: usize, request: &SimulationRequest<'_>) -> Simulation {
     rayon::ThreadPoolBuilder::new()
@@ -27,7 +18,7 @@ fn on_threads(threads: usize, request: &SimulationRequest<'_>) -> Simulation {
 
 #[test]
 fn the_tank_gives_the_same_figures_on_one_and_two_threads() {
-    let (model, start) = tank();
+    let (model, start) = common::tank_with_10_h_steps();
     for (bias, runs) in [(1.0, 1500), (2.5, 1001)] {
         let request = SimulationRequest {
             model: &model,

@@ -143,6 +143,22 @@ pub struct SystemContext<'a> {
     pub base_dir: &'a Path,
 }
 
+impl SystemContext<'_> {
+    /// The scenario's component names, quoted, for messages (`none` when there are none).
+    pub fn component_names(&self) -> String {
+        let names: Vec<String> = self
+            .components
+            .iter()
+            .map(|c| format!("`{}`", c.name))
+            .collect();
+        if names.is_empty() {
+            "none".to_string()
+        } else {
+            names.join(", ")
+        }
+    }
+}
+
 /// Every system kind a scenario may name.
 pub const KINDS: &[&str] = &["drift", "agv", "tank"];
 

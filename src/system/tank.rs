@@ -142,7 +142,7 @@ impl Tank {
                         key,
                         format!(
                             "no component is named `{name}` (components: {})",
-                            component_names(ctx)
+                            ctx.component_names()
                         ),
                     ));
                 };
@@ -296,19 +296,6 @@ impl Tank {
                 }
             }
         }
-    }
-}
-
-fn component_names(ctx: &SystemContext<'_>) -> String {
-    let names: Vec<String> = ctx
-        .components
-        .iter()
-        .map(|c| format!("`{}`", c.name))
-        .collect();
-    if names.is_empty() {
-        "none".to_string()
-    } else {
-        names.join(", ")
     }
 }
 

@@ -200,3 +200,13 @@ pub fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+/// The shipped tank with a 10 h step: the same system and failure laws, fewer checks.
+pub fn tank_with_10_h_steps() -> (ccmt::model::Model, ccmt::montecarlo::Start) {
+    let text = std::fs::read_to_string("scenarios/holdup-tank.toml").unwrap();
+    let text = text.replacen("dt = \"1/6\"", "dt = 10", 1);
+    let parsed = ccmt::scenario::parse("tank.toml", &text, std::path::Path::new(".")).unwrap();
+    let model = ccmt::model::Model::from_parsed(&parsed).unwrap();
+    let start = ccmt::montecarlo::Start::from_scenario(&parsed, &model);
+    (model, start)
+}

@@ -260,18 +260,7 @@ fn brake_model(
     ctx: &SystemContext<'_>,
     base: &KeyPath,
 ) -> Result<BrakeModel, Problem> {
-    let valid = || {
-        let names: Vec<String> = ctx
-            .components
-            .iter()
-            .map(|c| format!("`{}`", c.name))
-            .collect();
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(", ")
-        }
-    };
+    let valid = || ctx.component_names();
     let component = match &doc.brake_component {
         Some(name) => Some(
             ctx.components
