@@ -34,18 +34,7 @@ fn open_loop_step_steer_converges_at_fourth_order() {
         integrate(&car, &mut x, 0.0, duration / f64::from(n), n, control);
         x
     };
-    for coarse in [15, 30] {
-        let p = order(run, coarse);
-        println!(
-            "observed order {p:.3} from {coarse}, {}, {} steps",
-            2 * coarse,
-            4 * coarse
-        );
-        assert!(
-            (3.7..4.3).contains(&p),
-            "observed order {p} from {coarse} steps"
-        );
-    }
+    assert_fourth_order(run);
 }
 
 #[test]
@@ -65,8 +54,13 @@ fn closed_loop_lane_keeping_converges_at_fourth_order() {
         agv.advance(&mut x, duration, 1.0);
         x
     };
+    assert_fourth_order(run);
+}
+
+/// The observed order from 15, 30, 60 and from 30, 60, 120 steps is 4 within 0.3.
+fn assert_fourth_order(run: impl Fn(u32) -> State) {
     for coarse in [15, 30] {
-        let p = order(run, coarse);
+        let p = order(&run, coarse);
         println!(
             "observed order {p:.3} from {coarse}, {}, {} steps",
             2 * coarse,

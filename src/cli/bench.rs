@@ -152,16 +152,13 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                     .map(|s| p[s])
                     .sum();
             }
-            let transitions = synthetic.map.stats.transitions.max(
-                (0..synthetic.map.configs())
-                    .map(|n| {
-                        synthetic
-                            .map
-                            .config_rows(crate::space::ConfigId(n as u32))
-                            .entries() as u64
-                    })
-                    .sum(),
-            );
+            // Counted from the rows: a map assembled from parts has no build statistics.
+            let transitions: u64 = (0..synthetic.map.configs())
+                .map(|n| {
+                    let rows = synthetic.map.config_rows(crate::space::ConfigId(n as u32));
+                    rows.entries() as u64
+                })
+                .sum();
             let seconds = median(times.clone());
             if let Some(path) = &export {
                 let every: Vec<crate::space::Cell> =

@@ -158,10 +158,10 @@ impl Vehicle {
         self.general_derivative(x, input)
     }
 
-    /// `derivative` on a straight course: the general path's operations on the values that
-    /// remain when `v = r = psi = steer = 0` (every slip is zero, so every lateral force is).
+    /// Aerodynamic drag and the longitudinal acceleration the commanded forces give, for the
+    /// quasi-static load transfer; a car held at rest by its brakes has none.
     #[inline]
-    pub fn straight_derivative(&self, u: f64, input: &Input) -> State {
+    fn drag_and_commanded_accel(&self, u: f64, input: &Input) -> (f64, f64) {
         let drag = self.drag * u * u.abs();
         let rolling_total = if u > 0.0 {
             self.rolling * self.mass * GRAVITY
@@ -172,6 +172,14 @@ impl Vehicle {
         if u <= 0.0 {
             ax = ax.max(0.0);
         }
+        (drag, ax)
+    }
+
+    /// `derivative` on a straight course: the general path's operations on the values that
+    /// remain when `v = r = psi = steer = 0` (every slip is zero, so every lateral force is).
+    #[inline]
+    pub fn straight_derivative(&self, u: f64, input: &Input) -> State {
+        let (drag, ax) = self.drag_and_commanded_accel(u, input);
         let front = (0.5 * (self.axle_load_front - self.transfer_longitudinal * ax)).max(0.0);
         let rear = (0.5 * (self.axle_load_rear + self.transfer_longitudinal * ax)).max(0.0);
         let brake_front = 0.5 * self.brake_front * input.brake;
@@ -204,18 +212,8 @@ impl Vehicle {
         let (u, v, r, psi) = (x[U], x[V], x[R], x[PSI]);
         let (sd, cd) = sin_cos_small(input.steer);
 
-        // Quasi-static load transfer. The longitudinal acceleration is the one the commanded
-        // forces give; a car held at rest by its brakes has none.
-        let drag = self.drag * u * u.abs();
-        let rolling_total = if u > 0.0 {
-            self.rolling * self.mass * GRAVITY
-        } else {
-            0.0
-        };
-        let mut ax = (input.traction - input.brake - drag - rolling_total) * self.inv_mass;
-        if u <= 0.0 {
-            ax = ax.max(0.0);
-        }
+        // Quasi-static load transfer.
+        let (drag, ax) = self.drag_and_commanded_accel(u, input);
         let ay = u * r;
         let front = self.axle_load_front - self.transfer_longitudinal * ax;
         let rear = self.axle_load_rear + self.transfer_longitudinal * ax;
