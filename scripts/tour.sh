@@ -8,31 +8,31 @@ cargo build --release --quiet
 bin=$root/target/release/ccmt
 out=$root/docs/tour
 mkdir -p "$out"
-. "$root/../shared/tools/tui-drive.sh"
+. "$root/tests/e2e/drive.sh"
 
-capture() { tui_screen | sed -e 's/[[:space:]]*$//' > "$out/$1.txt"; echo "wrote docs/tour/$1.txt"; }
+capture() { drive_screen | sed -e 's/[[:space:]]*$//' > "$out/$1.txt"; echo "wrote docs/tour/$1.txt"; }
 
-tui_start 140 44 env NO_COLOR=1 "$bin"
-tui_wait 'results current' 60
+drive_start 140 44 env NO_COLOR=1 "$bin"
+drive_wait 'results current' 60
 capture 1-start
 # The first sequence of the tree, opened, with its detail.
-tui_keys j l j
+drive_keys j l j
 sleep 0.3
 capture 2-tree-and-detail
-tui_keys 2
+drive_keys 2
 sleep 0.3
 capture 3-grid
-tui_keys 3
+drive_keys 3
 sleep 0.3
 capture 4-chart
-tui_keys 1 BTab G l
-tui_wait 'results current' 30
+drive_keys 1 BTab G l
+drive_wait 'results current' 30
 sleep 0.3
 capture 5-truncation-edited
-tui_keys '?'
+drive_keys '?'
 sleep 0.3
 capture 6-help
-tui_keys Escape q y
+drive_keys Escape q y
 
 # The README shows the top of the opened-node screen between its tour markers.
 python3 - "$root/README.md" "$out/2-tree-and-detail.txt" <<'PY'

@@ -1,24 +1,15 @@
-//! ccmt: Markov/Cell-to-Cell Mapping (Markov/CCMT) and the Backtracking Process Algorithm.
-//!
-//! The engine: a continuous state space cut into cells, component failure matrices, a
-//! simulator that builds the cell-to-cell map by sampling, forward evolution of the Markov
-//! chain, and the backward search for the risk-significant sequences into a Top Event. It is
-//! usable with no terminal at all; `cli` and `tui` are front ends over the same calls.
+//! ccmt's front ends over the engine (`ccmt-engine`): the headless command line (`cli`) and
+//! the terminal explorer (`tui`). They share how a run ends (`exit`), the interrupt flag
+//! (`interrupt`) and the embedded default scenario, and call the engine for everything else;
+//! neither imports the other.
 
-pub mod bpa;
 pub mod cli;
-pub mod components;
-pub mod export;
-pub mod fsutil;
-pub mod jobs;
-pub mod map;
-pub mod markov;
-pub mod model;
-pub mod montecarlo;
-pub mod report;
-pub mod scenario;
-pub mod space;
-pub mod synthetic;
-pub mod system;
-pub mod topevent;
+pub mod exit;
+pub mod interrupt;
 pub mod tui;
+
+/// The scenario `ccmt` opens with no argument (the paper baseline), embedded so that it runs
+/// with no file at all.
+pub const EMBEDDED_SCENARIO: &str = include_str!("../scenarios/paper-baseline.toml");
+/// How the embedded scenario is named in messages and headers.
+pub const EMBEDDED_SCENARIO_NAME: &str = "scenarios/paper-baseline.toml (embedded)";

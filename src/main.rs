@@ -1,12 +1,34 @@
-//! The `ccmt` binary: parses the command line and hands over to the library.
+//! The `ccmt` binary: parses the command line and hands over to the explorer or to a headless
+//! command.
 
 use clap::Parser;
 
+use ccmt::cli::{Cli, Command};
+use ccmt::exit::ExitError;
+
 fn main() {
-    let cli = ccmt::cli::Cli::parse();
-    ccmt::cli::catch_interrupts();
-    if let Err(e) = ccmt::cli::run(cli) {
+    let cli = Cli::parse();
+    ccmt::interrupt::catch_interrupts();
+    if let Err(e) = dispatch(cli) {
         eprintln!("error: {e}");
         std::process::exit(e.exit_code());
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<(), ExitError> {
+    let globals = cli.globals()?;
+    match cli.command {
+        None => ccmt::tui::run(None, None, globals.cache),
+        Some(Command::Tui { scenario, keymap }) => {
+            // The explorer's jobs run on their own threads and use the global pool, so the
+            // thread count is set there.
+            if let Some(n) = cli.threads {
+                let _ = rayon::ThreadPoolBuilder::new()
+                    .num_threads(n)
+                    .build_global();
+            }
+            ccmt::tui::run(scenario.as_deref(), keymap.as_deref(), globals.cache)
+        }
+        Some(command) => ccmt::cli::run(command, &globals, cli.threads),
     }
 }

@@ -2,10 +2,10 @@
 //! rolling resistance off, braking at `a` delivered at fraction `f` stops in `v²/(2 f a)`
 //! metres and `v/(f a)` seconds, for the paper's two decelerations and three brake states.
 
-use ccmt::system::agv::controller::longitudinal_forces;
-use ccmt::system::agv::params::{GRAVITY, VehicleParams};
-use ccmt::system::agv::vehicle::{Input, State, U, Vehicle, X};
-use ccmt::system::agv::{DEFAULT_STEP, integrate};
+use ccmt_engine::system::agv::controller::longitudinal_forces;
+use ccmt_engine::system::agv::params::{GRAVITY, VehicleParams};
+use ccmt_engine::system::agv::vehicle::{Input, State, U, Vehicle, X};
+use ccmt_engine::system::agv::{DEFAULT_STEP, integrate};
 
 fn car_without_resistances() -> Vehicle {
     let mut p = VehicleParams::lincoln_mks_2009().expect("built-in vehicle");

@@ -7,10 +7,10 @@
 
 use std::path::Path;
 
-use ccmt::system::agv::controller::longitudinal_forces;
-use ccmt::system::agv::params::{GRAVITY, VehicleParams};
-use ccmt::system::agv::vehicle::{Input, PSI, R, State, U, Vehicle, X, Y};
-use ccmt::system::agv::{DEFAULT_STEP, integrate};
+use ccmt_engine::system::agv::controller::longitudinal_forces;
+use ccmt_engine::system::agv::params::{GRAVITY, VehicleParams};
+use ccmt_engine::system::agv::vehicle::{Input, PSI, R, State, U, Vehicle, X, Y};
+use ccmt_engine::system::agv::{DEFAULT_STEP, integrate};
 
 // The cases, as in commonroad_reference.py.
 const V0: f64 = 15.0;

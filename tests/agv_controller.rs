@@ -4,14 +4,14 @@
 
 use std::path::Path;
 
-use ccmt::model::Model;
-use ccmt::scenario;
+use ccmt_engine::model::Model;
+use ccmt_engine::scenario;
 
 fn load(name: &str) -> Model {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("scenarios")
         .join(name);
-    scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+    ccmt_engine::model::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn mode(model: &Model, state: &[f64; 6], brake: u32) -> String {

@@ -2,9 +2,9 @@
 //! linear single-track (bicycle) model with the same axle cornering stiffness,
 //! `r = u δ / (L + K u²)` with the understeer gradient `K = (m/L)(b/C_f − a/C_r)`.
 
-use ccmt::system::agv::params::VehicleParams;
-use ccmt::system::agv::vehicle::{Input, R, State, U, Vehicle};
-use ccmt::system::agv::{DEFAULT_STEP, integrate};
+use ccmt_engine::system::agv::params::VehicleParams;
+use ccmt_engine::system::agv::vehicle::{Input, R, State, U, Vehicle};
+use ccmt_engine::system::agv::{DEFAULT_STEP, integrate};
 
 fn steady_yaw_rate(car: &Vehicle, u0: f64, steer: f64) -> (f64, f64) {
     let mut x: State = [u0, 0.0, 0.0, 0.0, 0.0, 0.0];

@@ -8,7 +8,6 @@ use std::collections::BTreeSet;
 use std::path::Path;
 
 use assert_cmd::Command;
-use ccmt::scenario;
 use serde_json::Value;
 
 /// (u cell, x cell, brake state), 1-based, as the paper prints them.
@@ -23,7 +22,7 @@ fn key(cell: &Value) -> CellKey {
 #[test]
 fn the_baseline_tree_lies_in_cells_the_car_reaches_only_by_diffusion() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/paper-baseline.toml");
-    let model = scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let model = ccmt_engine::model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let dt = 2.0 / 3.0;
 
     // Continuous runs from four points of the initial cell u [12, 16) × x [0, 4).

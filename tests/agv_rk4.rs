@@ -1,10 +1,10 @@
 //! Order of convergence of the hand-written RK4: halving the step must shrink the change in
 //! the end state sixteenfold (order 4), open-loop and under the closed-loop controller.
 
-use ccmt::system::agv::controller::ControllerParams;
-use ccmt::system::agv::params::VehicleParams;
-use ccmt::system::agv::vehicle::{Input, State, Vehicle};
-use ccmt::system::agv::{Agv, BrakeModel, integrate};
+use ccmt_engine::system::agv::controller::ControllerParams;
+use ccmt_engine::system::agv::params::VehicleParams;
+use ccmt_engine::system::agv::vehicle::{Input, State, Vehicle};
+use ccmt_engine::system::agv::{Agv, BrakeModel, integrate};
 
 fn distance(a: &State, b: &State) -> f64 {
     a.iter()

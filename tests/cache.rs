@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use assert_cmd::Command;
-use ccmt::map::cache::{self, CacheMiss};
-use ccmt::map::{BuildControl, build_map};
+use ccmt_engine::map::cache::{self, CacheMiss};
+use ccmt_engine::map::{BuildControl, build_map};
 use serde_json::Value;
 
 const DRIFT: &str = "scenarios/drift-analytic.toml";
@@ -53,10 +53,10 @@ fn a_built_map_is_reused_and_equals_a_fresh_build() {
         assert_eq!(first[key], second[key], "{key}");
     }
     // Through the library: the loaded map is the built one, row by row.
-    let model = ccmt::scenario::load(Path::new(DRIFT)).unwrap();
+    let model = ccmt_engine::model::load(Path::new(DRIFT)).unwrap();
     let fresh = build_map(&model.map_request(), &BuildControl::default(), None).unwrap();
-    cache::save(dir.path(), &model, &fresh).unwrap();
-    let loaded = cache::load(dir.path(), &model).unwrap();
+    cache::save(dir.path(), &model.map_identity(), &fresh).unwrap();
+    let loaded = cache::load(dir.path(), &model.map_identity()).unwrap();
     assert_eq!(loaded.region_count(), fresh.region_count());
     for (i, config) in fresh.simulated_cells() {
         assert_eq!(loaded.region(i), fresh.region(i));
@@ -73,20 +73,24 @@ fn a_built_map_is_reused_and_equals_a_fresh_build() {
 #[test]
 fn other_inputs_never_read_a_cached_map() {
     let dir = tempfile::tempdir().unwrap();
-    let a = ccmt::scenario::load(Path::new(DRIFT)).unwrap();
+    let a = ccmt_engine::model::load(Path::new(DRIFT)).unwrap();
     let text = std::fs::read_to_string(DRIFT)
         .unwrap()
         .replace("velocity = { x = 0.5 }", "velocity = { x = 0.25 }");
     let b_path = dir.path().join("b.toml");
     std::fs::write(&b_path, text).unwrap();
-    let b = ccmt::scenario::load(&b_path).unwrap();
-    assert_ne!(cache::key(&a), cache::key(&b));
+    let b = ccmt_engine::model::load(&b_path).unwrap();
+    assert_ne!(cache::key(&a.map_identity()), cache::key(&b.map_identity()));
     let map_a = build_map(&a.map_request(), &BuildControl::default(), None).unwrap();
-    let written = cache::save(dir.path(), &a, &map_a).unwrap();
+    let written = cache::save(dir.path(), &a.map_identity(), &map_a).unwrap();
     // Put A's file where B's would be: the key inside it tells them apart.
-    std::fs::copy(&written, cache::path(dir.path(), &cache::key(&b))).unwrap();
+    std::fs::copy(
+        &written,
+        cache::path(dir.path(), &cache::key(&b.map_identity())),
+    )
+    .unwrap();
     assert!(matches!(
-        cache::load(dir.path(), &b),
+        cache::load(dir.path(), &b.map_identity()),
         Err(CacheMiss::Stale(_))
     ));
     // A failure rate is not part of the key: the map serves both.
@@ -95,9 +99,9 @@ fn other_inputs_never_read_a_cached_map() {
         .replace("[\"rest\", 1e-3, 1e-4]", "[\"rest\", 2e-3, 1e-4]");
     let c_path = dir.path().join("c.toml");
     std::fs::write(&c_path, c_text).unwrap();
-    let c = ccmt::scenario::load(&c_path).unwrap();
-    assert_eq!(cache::key(&a), cache::key(&c));
-    assert!(cache::load(dir.path(), &c).is_ok());
+    let c = ccmt_engine::model::load(&c_path).unwrap();
+    assert_eq!(cache::key(&a.map_identity()), cache::key(&c.map_identity()));
+    assert!(cache::load(dir.path(), &c.map_identity()).is_ok());
 }
 
 #[test]
@@ -105,15 +109,18 @@ fn truncated_and_corrupted_files_are_detected_and_rebuilt() {
     // The key holds the identity of the executable, so the library's file (this test's) and the
     // command line's are checked apart.
     let dir = tempfile::tempdir().unwrap();
-    let model = ccmt::scenario::load(Path::new(DRIFT)).unwrap();
+    let model = ccmt_engine::model::load(Path::new(DRIFT)).unwrap();
     let map = build_map(&model.map_request(), &BuildControl::default(), None).unwrap();
-    let file = cache::save(dir.path(), &model, &map).unwrap();
+    let file = cache::save(dir.path(), &model.map_identity(), &map).unwrap();
     let good = std::fs::read(&file).unwrap();
     // Every truncation is caught.
     for cut in [0, 7, 12, 40, good.len() / 2, good.len() - 1] {
         std::fs::write(&file, &good[..cut]).unwrap();
         assert!(
-            matches!(cache::load(dir.path(), &model), Err(CacheMiss::Corrupt(..))),
+            matches!(
+                cache::load(dir.path(), &model.map_identity()),
+                Err(CacheMiss::Corrupt(..))
+            ),
             "cut at {cut}"
         );
     }
@@ -124,7 +131,7 @@ fn truncated_and_corrupted_files_are_detected_and_rebuilt() {
         std::fs::write(&file, &bad).unwrap();
         assert!(
             matches!(
-                cache::load(dir.path(), &model),
+                cache::load(dir.path(), &model.map_identity()),
                 Err(CacheMiss::Corrupt(..) | CacheMiss::Stale(_))
             ),
             "byte {at}"

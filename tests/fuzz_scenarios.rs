@@ -24,9 +24,9 @@ use std::path::Path;
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-use ccmt::bpa::{self, BpaParams};
-use ccmt::map::{BuildControl, MapError, build_map};
-use ccmt::markov::Chain;
+use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::map::{BuildControl, MapError, build_map};
+use ccmt_engine::markov::Chain;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
 
@@ -56,7 +56,7 @@ fn pipeline(bytes: &[u8]) -> Result<Fate, String> {
     let dir = tempfile::tempdir().map_err(|e| e.to_string())?;
     let path = dir.path().join("case.toml");
     std::fs::write(&path, bytes).map_err(|e| e.to_string())?;
-    let model = match ccmt::scenario::load(&path) {
+    let model = match ccmt_engine::model::load(&path) {
         Err(e) => {
             let message = e.to_string();
             if !message.starts_with(&path.display().to_string()) || message.len() < 20 {

@@ -9,13 +9,13 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use ccmt::components::{ConfigTransitions, StepMatrix};
-use ccmt::map::{BuildControl, Extent, Map, MapError, MapProgress, Quadrature, build_map};
-use ccmt::markov::Chain;
-use ccmt::model::Model;
-use ccmt::scenario;
-use ccmt::space::{Cell, CellSpace, ConfigId, RegionKind};
-use ccmt::system::System;
+use ccmt_engine::components::{ConfigTransitions, StepMatrix};
+use ccmt_engine::map::{BuildControl, Extent, Map, MapError, MapProgress, Quadrature, build_map};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::model::Model;
+use ccmt_engine::scenario;
+use ccmt_engine::space::{Cell, CellSpace, ConfigId, RegionKind};
+use ccmt_engine::system::System;
 use common::*;
 
 /// A drift scenario in one or two variables, as a user would write it.
@@ -242,6 +242,10 @@ impl System for Slow {
     fn kind(&self) -> &'static str {
         "slow"
     }
+    fn fingerprint(&self) -> String {
+        // No parameters: the kind says everything.
+        String::new()
+    }
     fn step(&self, _dt: f64, state: &mut [f64], _modes: &mut [u32], _components: &[u32]) {
         std::thread::sleep(Duration::from_millis(1));
         state[0] += 0.5;
@@ -312,6 +316,10 @@ impl System for BlowsUp {
     fn kind(&self) -> &'static str {
         "blows-up"
     }
+    fn fingerprint(&self) -> String {
+        // No parameters: the kind says everything.
+        String::new()
+    }
     fn step(&self, _dt: f64, state: &mut [f64], _modes: &mut [u32], _components: &[u32]) {
         state[0] = if state[0] > 3.0 {
             f64::NAN
@@ -349,6 +357,10 @@ struct Panics;
 impl System for Panics {
     fn kind(&self) -> &'static str {
         "panics"
+    }
+    fn fingerprint(&self) -> String {
+        // No parameters: the kind says everything.
+        String::new()
     }
     fn step(&self, _dt: f64, state: &mut [f64], _modes: &mut [u32], _components: &[u32]) {
         if (2.5..2.75).contains(&state[0]) {
@@ -410,7 +422,7 @@ fn progress_reports_the_final_counts() {
 fn a_build_resumes_when_new_configurations_become_reachable() {
     // First with a component that never fails, then with one that can.
     let mut setup = one_variable_setup(
-        Box::new(ccmt::system::drift::Drift::new(
+        Box::new(ccmt_engine::system::drift::Drift::new(
             vec![0.5],
             vec![0.0],
             vec![vec![1.0, 2.0]],

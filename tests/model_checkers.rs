@@ -11,11 +11,11 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use ccmt::components::{ConfigTransitions, StepMatrix};
-use ccmt::export::{ExportedChain, drn, prism, umb};
-use ccmt::map::{BuildControl, Extent, Quadrature, build_map};
-use ccmt::markov::Chain;
-use ccmt::space::{CellSpace, Discrete};
+use ccmt_engine::components::{ConfigTransitions, StepMatrix};
+use ccmt_engine::export::{ExportedChain, drn, prism, umb};
+use ccmt_engine::map::{BuildControl, Extent, Quadrature, build_map};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::space::{CellSpace, Discrete};
 use common::*;
 use serde_json::json;
 
@@ -37,7 +37,7 @@ fn python() -> Option<PathBuf> {
 fn cases(
     name: &str,
     chain: &Chain<'_>,
-    initial: &[ccmt::space::Cell],
+    initial: &[ccmt_engine::space::Cell],
     k: usize,
     dir: &Path,
 ) -> Vec<serde_json::Value> {
@@ -50,17 +50,17 @@ fn cases(
     let base = dir.join(name);
     let umb_path = base.with_extension("umb");
     let drn_path = base.with_extension("drn");
-    ccmt::fsutil::write_atomic_with(&umb_path, |w| umb::write(&exported, name, w)).unwrap();
-    ccmt::fsutil::write_atomic_with(&drn_path, |w| drn::write(&exported, name, w)).unwrap();
-    ccmt::fsutil::write_atomic_with(&base.with_extension("tra"), |w| {
+    ccmt_engine::fsutil::write_atomic_with(&umb_path, |w| umb::write(&exported, name, w)).unwrap();
+    ccmt_engine::fsutil::write_atomic_with(&drn_path, |w| drn::write(&exported, name, w)).unwrap();
+    ccmt_engine::fsutil::write_atomic_with(&base.with_extension("tra"), |w| {
         prism::write_tra(&exported, w)
     })
     .unwrap();
-    ccmt::fsutil::write_atomic_with(&base.with_extension("lab"), |w| {
+    ccmt_engine::fsutil::write_atomic_with(&base.with_extension("lab"), |w| {
         prism::write_lab(&exported, w)
     })
     .unwrap();
-    ccmt::fsutil::write_atomic_with(&base.with_extension("sta"), |w| {
+    ccmt_engine::fsutil::write_atomic_with(&base.with_extension("sta"), |w| {
         prism::write_sta(&exported, w)
     })
     .unwrap();
@@ -72,7 +72,7 @@ fn cases(
 }
 
 fn scenario_cases(file: &str, k: usize, dir: &Path) -> Vec<serde_json::Value> {
-    let model = ccmt::scenario::load(Path::new(file)).unwrap();
+    let model = ccmt_engine::model::load(Path::new(file)).unwrap();
     let map = build_map(&model.map_request(), &BuildControl::default(), None).unwrap();
     let chain = Chain::new(&map, &model.transitions, &model.top_events).unwrap();
     let name = Path::new(file).file_stem().unwrap().to_str().unwrap();

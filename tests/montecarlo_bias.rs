@@ -6,8 +6,8 @@
 
 mod common;
 
-use ccmt::model::Model;
-use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
+use ccmt_engine::model::Model;
+use ccmt_engine::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
 
 fn run(model: &Model, start: &Start, seed: u64, bias: f64) -> Simulation {
     simulate(
@@ -39,7 +39,7 @@ fn biased_and_plain_sampling_agree_on_the_tank() {
                     &plain.top_events[t].by_step[k],
                     &biased.top_events[t].by_step[k],
                 );
-                let half = |e: &ccmt::montecarlo::Estimate| (e.high - e.low) / 2.0;
+                let half = |e: &ccmt_engine::montecarlo::Estimate| (e.high - e.low) / 2.0;
                 let allowed = 3.29 / 1.96 * (half(a).powi(2) + half(b).powi(2)).sqrt();
                 assert!(
                     (a.estimate - b.estimate).abs() <= allowed,

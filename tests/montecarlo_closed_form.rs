@@ -5,12 +5,12 @@
 //! Plain and biased sampling must both cover the truth. The chain is exact for the per-step
 //! clutch; for the exponential one it holds the discretization error the check is for.
 
-use ccmt::map::{BuildControl, build_map};
-use ccmt::markov::Chain;
-use ccmt::model::Model;
-use ccmt::montecarlo::interval::wilson;
-use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
-use ccmt::scenario;
+use ccmt_engine::map::{BuildControl, build_map};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::model::Model;
+use ccmt_engine::montecarlo::interval::wilson;
+use ccmt_engine::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
+use ccmt_engine::scenario;
 
 /// The cart: still while the clutch holds, 1 m/s once it slips; the end is x >= 8 m.
 fn scenario_text(law: &str) -> String {

@@ -5,8 +5,7 @@
 
 mod common;
 
-use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
-use ccmt::scenario;
+use ccmt_engine::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
 
 fn on_threads(threads: usize, request: &SimulationRequest<'_>) -> Simulation {
     rayon::ThreadPoolBuilder::new()
@@ -53,7 +52,8 @@ fn the_tank_gives_the_same_figures_on_one_and_two_threads() {
 #[test]
 fn the_car_gives_the_same_figures_on_one_and_two_threads() {
     // Biased runs of the paper's car from a cell 40 m before the target, 12 steps.
-    let model = scenario::load(std::path::Path::new("scenarios/paper-baseline.toml")).unwrap();
+    let model =
+        ccmt_engine::model::load(std::path::Path::new("scenarios/paper-baseline.toml")).unwrap();
     let cell = model.space.parse_vector("[4 1 1 115 1 1 1]").unwrap();
     let start = Start::cell(&model, cell).unwrap();
     let request = SimulationRequest {

@@ -1,4 +1,4 @@
-//! The exactness oracle of SPEC §5 on random small chains: with `ε = 0`, the BPA's path
+//! The exactness oracle of semantics §5 on random small chains: with `ε = 0`, the BPA's path
 //! probabilities of the depth-`d` nodes of each cell sum to the probability of first entering
 //! the Top Event at exactly step `d`. Three computations must agree: the BPA tree, the chain's
 //! backward products, and a dense computation written here from the table that defines the
@@ -11,11 +11,11 @@ mod common;
 
 use std::collections::HashMap;
 
-use ccmt::bpa::{self, BpaParams};
-use ccmt::components::{ConfigTransitions, StepMatrix};
-use ccmt::map::{Extent, Quadrature};
-use ccmt::markov::Chain;
-use ccmt::space::{Cell, CellSpace, ConfigId, Discrete, RegionId};
+use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::components::{ConfigTransitions, StepMatrix};
+use ccmt_engine::map::{Extent, Quadrature};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::space::{Cell, CellSpace, ConfigId, Discrete, RegionId};
 use common::*;
 use proptest::prelude::*;
 
@@ -199,7 +199,7 @@ fn build(spec: &RandomChain, extent: Extent) -> Built {
         event.modes = vec![spec.te_modes.clone()];
     }
     if spec.above_in_te {
-        event.sinks = vec![space.sink_region(ccmt::space::RegionKind::Sink {
+        event.sinks = vec![space.sink_region(ccmt_engine::space::RegionKind::Sink {
             variable: 0,
             above: true,
         })];
@@ -385,7 +385,7 @@ proptest! {
         let reach_setup = build(&spec, Extent::Reachable);
         let full = full_setup.setup.build();
         let reach = reach_setup.setup.build();
-        let rows = |m: &ccmt::map::Map, region: RegionId, config: ConfigId| -> Option<Vec<(RegionId, u32)>> {
+        let rows = |m: &ccmt_engine::map::Map, region: RegionId, config: ConfigId| -> Option<Vec<(RegionId, u32)>> {
             let i = m.index_of(region)?;
             if !m.is_simulated(i, config) { return None; }
             let row = m.row(i, config);

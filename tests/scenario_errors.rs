@@ -18,8 +18,8 @@ fn expected_message(path: &Path) -> String {
     let message = line
         .strip_prefix("# expect: ")
         .unwrap_or_else(|| panic!("{} has no `# expect:` line", path.display()));
-    let memory = ccmt::model::physical_memory()
-        .map(ccmt::model::human_bytes)
+    let memory = ccmt_engine::model::physical_memory()
+        .map(ccmt_engine::model::human_bytes)
         .unwrap_or_default();
     message.replace("{memory}", &memory)
 }

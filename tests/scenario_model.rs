@@ -7,11 +7,11 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use ccmt::bpa::{self, BpaParams};
-use ccmt::map::{BuildControl, build_map};
-use ccmt::markov::Chain;
-use ccmt::model::Model;
-use ccmt::scenario;
+use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::map::{BuildControl, build_map};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::model::Model;
+use ccmt_engine::scenario;
 
 fn model(text: &str) -> Model {
     let parsed =
@@ -120,7 +120,12 @@ fn per_step_probabilities_are_used_as_given() {
         "dt = 1",
     ));
     assert_eq!(m.components[0].matrix.get(0, 1), 2e-7);
-    assert_eq!(m.transitions.successors(ccmt::space::ConfigId(0)).len(), 3);
+    assert_eq!(
+        m.transitions
+            .successors(ccmt_engine::space::ConfigId(0))
+            .len(),
+        3
+    );
 }
 
 /// The paper's Table III bounds on a drift system with the same six variables.
@@ -388,4 +393,32 @@ fn problems_are_placed_at_their_keys() {
         assert!(message.contains(expected), "{to}: {message}");
         assert!(message.starts_with("test.toml:"), "{message}");
     }
+}
+
+/// A map's identity changes with what determines `g`, and only with that: a failure
+/// probability changes nothing, a transition that was impossible changes only the support, a
+/// time step or a partition changes the map.
+#[test]
+fn the_map_identity_says_what_an_edit_invalidates() {
+    use ccmt_engine::map::IdentityChange;
+    let text = std::fs::read_to_string("scenarios/drift-analytic.toml").unwrap();
+    let edit = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        model(&text.replace(from, to)).map_identity()
+    };
+    let base = model(&text).map_identity();
+    assert_eq!(base, model(&text).map_identity());
+    let rate = edit(r#"["rest", 1e-3, 1e-4]"#, r#"["rest", 2e-3, 1e-4]"#);
+    assert_eq!(base.change_to(&rate), IdentityChange::None);
+    let repair = edit(r#"[0, "rest", 1e-3]"#, r#"[1e-3, "rest", 1e-3]"#);
+    assert_eq!(base.change_to(&repair), IdentityChange::Support);
+    assert_eq!(repair.change_to(&base), IdentityChange::Support);
+    let dt = edit("dt = 1.0", "dt = 0.5");
+    assert_eq!(base.change_to(&dt), IdentityChange::Map);
+    let cells = edit("cells = 10", "cells = 20");
+    assert_eq!(base.change_to(&cells), IdentityChange::Map);
+    let speed = edit("velocity = { x = 0.5 }", "velocity = { x = 0.6 }");
+    assert_eq!(base.change_to(&speed), IdentityChange::Map);
+    let event = edit("bounds = { x = [8, 10] }", "bounds = { x = [7, 10] }");
+    assert_eq!(base.change_to(&event), IdentityChange::Map);
 }

@@ -1,7 +1,9 @@
 //! The cell space on random partitions: every cell's id, vector and position round-trip;
 //! values on a boundary land in the upper cell; values at `upper` land in the upper sink.
 
-use ccmt::space::{Cell, CellSpace, ConfigId, Discrete, Position, RegionId, RegionKind, Variable};
+use ccmt_engine::space::{
+    Cell, CellSpace, ConfigId, Discrete, Position, RegionId, RegionKind, Variable,
+};
 use proptest::prelude::*;
 
 fn variable() -> impl Strategy<Value = Variable> {
@@ -96,7 +98,7 @@ proptest! {
         }
         // Every sink has a name that finds it again.
         for r in space.sink_regions() {
-            let name = ccmt::space::sink_name(&space, space.region_kind(r)).unwrap();
+            let name = ccmt_engine::space::sink_name(&space, space.region_kind(r)).unwrap();
             prop_assert_eq!(space.sink_by_name(&name), Some(r));
         }
     }

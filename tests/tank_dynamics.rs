@@ -3,10 +3,10 @@
 //! step, stuck units ignoring the commands, steps that compose exactly (no integrator), and
 //! the scenario's parameters refused with located messages.
 
-use ccmt::model::Model;
-use ccmt::scenario;
-use ccmt::system::System;
-use ccmt::system::tank::{HIGH, LOW, START};
+use ccmt_engine::model::Model;
+use ccmt_engine::scenario;
+use ccmt_engine::system::System;
+use ccmt_engine::system::tank::{HIGH, LOW, START};
 
 const TANK: &str = "scenarios/holdup-tank.toml";
 const HOUR: f64 = 3600.0;
@@ -15,7 +15,7 @@ const STUCK_ON: u32 = 1;
 const STUCK_OFF: u32 = 2;
 
 fn model() -> Model {
-    scenario::load(std::path::Path::new(TANK)).unwrap()
+    ccmt_engine::model::load(std::path::Path::new(TANK)).unwrap()
 }
 
 /// Steps the tank of the shipped scenario by `hours` from `(x, mode)`.
@@ -290,5 +290,5 @@ fn the_fingerprint_follows_the_parameters() {
     let parsed = scenario::parse("t.toml", &changed, std::path::Path::new(".")).unwrap();
     let b = Model::from_parsed(&parsed).unwrap();
     assert_ne!(a.system.fingerprint(), b.system.fingerprint());
-    assert_ne!(a.map_inputs(), b.map_inputs());
+    assert_ne!(a.map_identity(), b.map_identity());
 }

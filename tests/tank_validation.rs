@@ -8,7 +8,7 @@
 //!    2 to 4 m at 0.6 m/h (10/3 to 20/3 h), overflow rises 2 to 4 m at 0.6 or 1.2 m/h (5/3 to
 //!    20/3 h). So P(set by t - 20/3 h) <= P(event by t) <= P(set by t - 10/3 h or 5/3 h), where
 //!    P(set by s) comes from the independent exponential components alone.
-//! 2. Monte Carlo of the continuous system (`ccmt::montecarlo`) at 1000 h: the chain must lie
+//! 2. Monte Carlo of the continuous system (`ccmt_engine::montecarlo`) at 1000 h: the chain must lie
 //!    in its interval widened by the discretization error that the convergence study of
 //!    docs/validation.md measured at the scenario's partition: at most 3.8e-5 from the
 //!    extrapolated limit over every Top Event and every 100 h; the bound used is
@@ -16,12 +16,12 @@
 //!    at 99.9 % rather than the report's 95 %: the test looks at three events (and at ten
 //!    times against the bracket), and one seed, fixed, must not fail one in ten correct runs.
 
-use ccmt::map::{BuildControl, build_map};
-use ccmt::markov::{Chain, ForwardStep};
-use ccmt::model::Model;
-use ccmt::montecarlo::interval::wilson;
-use ccmt::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
-use ccmt::scenario;
+use ccmt_engine::map::{BuildControl, build_map};
+use ccmt_engine::markov::{Chain, ForwardStep};
+use ccmt_engine::model::Model;
+use ccmt_engine::montecarlo::interval::wilson;
+use ccmt_engine::montecarlo::{Simulation, SimulationControl, SimulationRequest, Start, simulate};
+use ccmt_engine::scenario;
 
 const TANK: &str = "scenarios/holdup-tank.toml";
 const DISCRETIZATION: f64 = 5e-5;

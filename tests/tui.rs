@@ -480,6 +480,50 @@ fn grid_chart_help_and_small_terminal() {
 }
 
 #[test]
+fn popups_take_their_keys_from_the_keymap() {
+    let (tx, rx) = mpsc::channel();
+    let (doc, model) = ScenarioDocument::open(Path::new(DRIFT)).unwrap();
+    let user = "[confirm]\nyes = [\"o\"]\nno = [\"x\"]\n[popup]\nclose = [\"z\"]\n[input]\ndiscard = [\"f2\"]\n";
+    let keymap = Keymap::with_user_file(user, "test").unwrap();
+    let mut app = App::new(doc, model, keymap, tx);
+    settle(&mut app, &rx);
+    // Help closes with the remapped key only, and lists the popup keys.
+    keys(&mut app, &rx, "?");
+    let s = screen(&mut app, 120, 90);
+    assert!(s.contains("Help · z closes"), "{s}");
+    assert!(s.contains("answer yes"), "{s}");
+    keys(&mut app, &rx, "q");
+    assert!(
+        matches!(app.popup, Some(Popup::Help { .. })),
+        "q no longer closes help"
+    );
+    keys(&mut app, &rx, "z");
+    assert!(app.popup.is_none());
+    // The question takes o and x, not y and n.
+    app.focus = ccmt::tui::app::Focus::Editor;
+    keys(&mut app, &rx, "Gl");
+    keys(&mut app, &rx, "q");
+    assert!(screen(&mut app, 120, 36).contains("Confirm · o/x"));
+    keys(&mut app, &rx, "y");
+    assert!(!app.quit && matches!(app.popup, Some(Popup::Confirm { .. })));
+    keys(&mut app, &rx, "x");
+    assert!(!app.quit && app.popup.is_none());
+    // Typing: Esc is text-less now; F2 drops the value.
+    press(&mut app, &rx, KeyCode::Enter);
+    assert!(app.editor.editing.is_some());
+    press(&mut app, &rx, KeyCode::Esc);
+    assert!(
+        app.editor.editing.is_some(),
+        "Esc is no longer bound to discard"
+    );
+    press(&mut app, &rx, KeyCode::F(2));
+    assert!(app.editor.editing.is_none());
+    keys(&mut app, &rx, "q");
+    keys(&mut app, &rx, "o");
+    assert!(app.quit);
+}
+
+#[test]
 fn the_help_lists_every_key_of_the_live_keymap() {
     let (tx, _rx) = mpsc::channel();
     let (doc, model) = ScenarioDocument::open(Path::new(DRIFT)).unwrap();
@@ -622,9 +666,9 @@ fn the_editor_refuses_with_the_same_words_as_the_command_line() {
 }
 
 /// The drift system, except that it panics on the points of one cell.
-struct PanicsInCell3(std::sync::Arc<dyn ccmt::system::System>);
+struct PanicsInCell3(std::sync::Arc<dyn ccmt_engine::system::System>);
 
-impl ccmt::system::System for PanicsInCell3 {
+impl ccmt_engine::system::System for PanicsInCell3 {
     fn kind(&self) -> &'static str {
         self.0.kind()
     }
@@ -707,7 +751,7 @@ fn a_failure_rate_written_as_an_expression_is_an_editable_live_field() {
     );
     assert!(app.analysis_is_current());
     // Permanent failures from `working` at total rate Λ over dt: P(→ stuck on) is
-    // λ_on / Λ · (1 - e^{-Λ dt}) (SPEC §2), with dt = 1/6 h.
+    // λ_on / Λ · (1 - e^{-Λ dt}) (semantics §2), with dt = 1/6 h.
     let (on, off, dt) = (1.0 / 219.0, 1.0 / 438.0, 1.0 / 6.0);
     let expected = on / (on + off) * (1.0 - f64::exp(-(on + off) * dt));
     let p = app.model.components[0].matrix.get(0, 1);

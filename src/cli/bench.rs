@@ -8,11 +8,13 @@ use std::time::Instant;
 use clap::Subcommand;
 use serde_json::json;
 
-use super::{CliError, INTERRUPTED, interrupted, pretty, write_out};
-use crate::bpa::{self, BpaParams};
-use crate::map::{BuildControl, build_map};
-use crate::markov::Chain;
-use crate::synthetic::{SyntheticChain, SyntheticSpec};
+use super::output::{pretty, write_out};
+use crate::exit::ExitError;
+use crate::interrupt::{INTERRUPTED, interrupted};
+use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::map::{BuildControl, build_map};
+use ccmt_engine::markov::Chain;
+use ccmt_engine::synthetic::{SyntheticChain, SyntheticSpec};
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ChainArgs {
@@ -97,7 +99,7 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn report(value: serde_json::Value, as_json: bool) -> Result<(), CliError> {
+fn report(value: serde_json::Value, as_json: bool) -> Result<(), ExitError> {
     let text = if as_json {
         pretty(&value)
     } else {
@@ -112,7 +114,7 @@ fn report(value: serde_json::Value, as_json: bool) -> Result<(), CliError> {
     write_out(None, &mut |w| w.write_all(text.as_bytes()))
 }
 
-pub fn execute(command: BenchCommand) -> Result<(), CliError> {
+pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
     let threads = rayon::current_num_threads();
     match command {
         BenchCommand::Forward {
@@ -124,11 +126,11 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
         } => {
             let started = Instant::now();
             let synthetic = SyntheticChain::generate(chain.spec())
-                .map_err(|e| CliError::Failure(e.to_string()))?;
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
             let generated = started.elapsed().as_secs_f64();
             let c = synthetic
                 .chain()
-                .map_err(|e| CliError::Failure(e.to_string()))?;
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
             let p0 = synthetic.uniform();
             let mut p = p0.clone();
             let mut next = vec![0.0; p.len()];
@@ -145,7 +147,7 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                 }
                 times.push(t.elapsed().as_secs_f64());
                 if interrupted() {
-                    return Err(CliError::Interrupted);
+                    return Err(ExitError::Interrupted);
                 }
                 absorbed = (0..p.len())
                     .filter(|&s| c.in_top_event(s, 0))
@@ -155,19 +157,21 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
             // Counted from the rows: a map assembled from parts has no build statistics.
             let transitions: u64 = (0..synthetic.map.configs())
                 .map(|n| {
-                    let rows = synthetic.map.config_rows(crate::space::ConfigId(n as u32));
+                    let rows = synthetic
+                        .map
+                        .config_rows(ccmt_engine::space::ConfigId(n as u32));
                     rows.entries() as u64
                 })
                 .sum();
             let seconds = median(times.clone());
             if let Some(path) = &export {
-                let every: Vec<crate::space::Cell> =
+                let every: Vec<ccmt_engine::space::Cell> =
                     (0..c.state_count()).map(|s| c.cell(s)).collect();
-                let exported = crate::export::ExportedChain::new(&c, &every, 0);
-                crate::fsutil::write_atomic_with(path, |w| {
-                    crate::export::umb::write(&exported, "synthetic chain", w)
+                let exported = ccmt_engine::export::ExportedChain::new(&c, &every, 0);
+                ccmt_engine::fsutil::write_atomic_with(path, |w| {
+                    ccmt_engine::export::umb::write(&exported, "synthetic chain", w)
                 })
-                .map_err(|e| CliError::Failure(format!("cannot write {}: {e}", path.display())))?;
+                .map_err(|e| ExitError::Failure(format!("cannot write {}: {e}", path.display())))?;
             }
             report(
                 json!({
@@ -203,7 +207,7 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                 truncation,
                 node_cap,
             };
-            let run = |c: &Chain<'_>, label: String| -> Result<serde_json::Value, CliError> {
+            let run = |c: &Chain<'_>, label: String| -> Result<serde_json::Value, ExitError> {
                 // Warm up: the predecessor lists are built on first use.
                 let _ = bpa::search(c, BpaParams { depth: 1, ..params }, None);
                 let mut times = Vec::new();
@@ -213,7 +217,7 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                     let tree = bpa::search(c, params, Some(&INTERRUPTED));
                     times.push(t.elapsed().as_secs_f64());
                     if interrupted() {
-                        return Err(CliError::Interrupted);
+                        return Err(ExitError::Interrupted);
                     }
                     last = Some(tree);
                 }
@@ -230,25 +234,25 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                     "seconds_median": seconds,
                     "edges_per_second": tree.edges_examined as f64 / seconds,
                     "nodes_per_second": tree.nodes.len() as f64 / seconds,
-                    "bytes_per_node": std::mem::size_of::<crate::bpa::Node>(),
+                    "bytes_per_node": std::mem::size_of::<ccmt_engine::bpa::Node>(),
                     "coverage": tree.coverage.fraction(),
                 }))
             };
             let value = match &scenario {
                 Some(path) => {
-                    let model = crate::scenario::load(path)?;
+                    let model = ccmt_engine::model::load(path)?;
                     let map = build_map(&model.map_request(), &BuildControl::default(), None)
-                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                        .map_err(|e| ExitError::Failure(e.to_string()))?;
                     let c = Chain::new(&map, &model.transitions, &model.top_events)
-                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                        .map_err(|e| ExitError::Failure(e.to_string()))?;
                     run(&c, path.display().to_string())?
                 }
                 None => {
                     let synthetic = SyntheticChain::generate(chain.spec())
-                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                        .map_err(|e| ExitError::Failure(e.to_string()))?;
                     let c = synthetic
                         .chain()
-                        .map_err(|e| CliError::Failure(e.to_string()))?;
+                        .map_err(|e| ExitError::Failure(e.to_string()))?;
                     run(
                         &c,
                         format!("synthetic, {} states", synthetic.map.state_count()),
@@ -262,7 +266,7 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
             repeats,
             json: as_json,
         } => {
-            let model = crate::scenario::load(&scenario)?;
+            let model = ccmt_engine::model::load(&scenario)?;
             let mut times = Vec::new();
             let mut stats = None;
             for _ in 0..repeats.max(1) {
@@ -275,8 +279,8 @@ pub fn execute(command: BenchCommand) -> Result<(), CliError> {
                     None,
                 )
                 .map_err(|e| match e {
-                    crate::map::MapError::Cancelled => CliError::Interrupted,
-                    e => CliError::Failure(e.to_string()),
+                    ccmt_engine::map::MapError::Cancelled => ExitError::Interrupted,
+                    e => ExitError::Failure(e.to_string()),
                 })?;
                 times.push(map.stats.seconds);
                 stats = Some(map.stats.clone());

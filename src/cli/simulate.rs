@@ -6,12 +6,14 @@ use std::time::Duration;
 
 use clap::ValueEnum;
 
-use super::{CliError, INTERRUPTED, interrupted, pretty, write_out};
-use crate::model::Model;
-use crate::montecarlo::{self, SimulationControl, SimulationError, SimulationRequest, Start};
-use crate::report::simulate::{SimulateContext, json, text};
-use crate::scenario;
-use crate::scenario::de::parse_expression;
+use super::output::{pretty, write_out};
+use crate::exit::ExitError;
+use crate::interrupt::{INTERRUPTED, interrupted};
+use ccmt_engine::model::Model;
+use ccmt_engine::montecarlo::{self, SimulationControl, SimulationError, SimulationRequest, Start};
+use ccmt_engine::report::simulate::{SimulateContext, json, text};
+use ccmt_engine::scenario;
+use ccmt_engine::scenario::de::parse_expression;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct SimulateArgs {
@@ -55,20 +57,20 @@ pub enum SimulateFormat {
 }
 
 /// The horizon in whole steps: `T / dt` rounded up (a hair of rounding is forgiven).
-fn horizon_steps(model: &Model, horizon: Option<&str>) -> Result<usize, CliError> {
+fn horizon_steps(model: &Model, horizon: Option<&str>) -> Result<usize, ExitError> {
     let Some(text) = horizon else {
         return Ok(model.analysis.depth);
     };
-    let t = parse_expression(text).map_err(|e| CliError::Input(format!("--horizon: {e}")))?;
+    let t = parse_expression(text).map_err(|e| ExitError::Input(format!("--horizon: {e}")))?;
     if !(t.is_finite() && t > 0.0) {
-        return Err(CliError::Input(format!(
+        return Err(ExitError::Input(format!(
             "--horizon {t} must be a time > 0 in the scenario's unit ({})",
             model.time_unit.symbol()
         )));
     }
     let steps = (t / model.dt_in_unit() * (1.0 - 1e-12)).ceil();
     if steps > f64::from(u32::MAX - 1) {
-        return Err(CliError::Input(format!(
+        return Err(ExitError::Input(format!(
             "--horizon {t} is {steps} steps of {} {}; at most {} steps are allowed",
             model.dt_in_unit(),
             model.time_unit.symbol(),
@@ -78,7 +80,7 @@ fn horizon_steps(model: &Model, horizon: Option<&str>) -> Result<usize, CliError
     Ok(steps.max(1.0) as usize)
 }
 
-pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), CliError> {
+pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), ExitError> {
     let text_in = scenario::read_text(&args.scenario)?;
     let base = args
         .scenario
@@ -88,10 +90,10 @@ pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), CliError> {
     let parsed = scenario::parse(&args.scenario.display().to_string(), &text_in, &base)?;
     let model = Model::from_parsed(&parsed)?;
     if args.runs == 0 {
-        return Err(CliError::Input("--runs must be at least 1".into()));
+        return Err(ExitError::Input("--runs must be at least 1".into()));
     }
     if args.checks_per_step == 0 {
-        return Err(CliError::Input(
+        return Err(ExitError::Input(
             "--checks-per-step must be at least 1".into(),
         ));
     }
@@ -102,8 +104,8 @@ pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), CliError> {
             let cell = model
                 .space
                 .parse_vector(vector)
-                .map_err(|e| CliError::Input(format!("--start-cell: {e}")))?;
-            Start::cell(&model, cell).map_err(|e| CliError::Input(format!("--start-cell: {e}")))?
+                .map_err(|e| ExitError::Input(format!("--start-cell: {e}")))?;
+            Start::cell(&model, cell).map_err(|e| ExitError::Input(format!("--start-cell: {e}")))?
         }
     };
     let bias = args.bias.unwrap_or(1.0);
@@ -137,19 +139,19 @@ pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), CliError> {
         bar.finish_and_clear();
     }
     let simulation = result.map_err(|e| match e {
-        SimulationError::Cancelled => CliError::Interrupted,
-        SimulationError::Bias(e) => CliError::Input(format!("--bias: {e}")),
-        e => CliError::Input(e.to_string()),
+        SimulationError::Cancelled => ExitError::Interrupted,
+        SimulationError::Bias(e) => ExitError::Input(format!("--bias: {e}")),
+        e => ExitError::Input(e.to_string()),
     })?;
     if interrupted() {
-        return Err(CliError::Interrupted);
+        return Err(ExitError::Interrupted);
     }
     let every = args.every.unwrap_or(match args.format {
         SimulateFormat::Json => 1,
         SimulateFormat::Text => steps.div_ceil(10).max(1),
     });
     if every == 0 {
-        return Err(CliError::Input("--every must be at least 1".into()));
+        return Err(ExitError::Input("--every must be at least 1".into()));
     }
     let ctx = SimulateContext {
         scenario: &model.name,

@@ -11,9 +11,9 @@ use std::time::SystemTime;
 
 use toml_edit::{DocumentMut, Item, Value};
 
-use crate::model::Model;
-use crate::scenario::source::{KeyPath, Segment};
-use crate::scenario::{self, ScenarioError};
+use ccmt_engine::model::Model;
+use ccmt_engine::scenario::source::{KeyPath, Segment};
+use ccmt_engine::scenario::{self, ScenarioError};
 
 /// What a file looked like when it was read or written, to notice changes made by others.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -128,7 +128,7 @@ impl ScenarioDocument {
     /// Saves atomically (temporary file, sync, rename) to `path`, which becomes the file.
     pub fn save_to(&mut self, path: &Path) -> std::io::Result<()> {
         let text = self.text();
-        crate::fsutil::write_atomic(path, text.as_bytes())?;
+        ccmt_engine::fsutil::write_atomic(path, text.as_bytes())?;
         self.path = Some(path.to_path_buf());
         self.origin = path.display().to_string();
         self.base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
@@ -228,9 +228,9 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
                         // expression ("1/438") is a number too.
                         let numeric = entry.as_float().is_some()
                             || entry.as_integer().is_some()
-                            || entry
-                                .as_str()
-                                .is_some_and(|t| crate::scenario::de::parse_expression(t).is_ok());
+                            || entry.as_str().is_some_and(|t| {
+                                ccmt_engine::scenario::de::parse_expression(t).is_ok()
+                            });
                         if !numeric || (matrix == "rates" && r == c) {
                             continue;
                         }
@@ -363,7 +363,7 @@ fn numeric_leaves(item: &Item, key: &KeyPath, label: &str, group: &str, out: &mu
     match value {
         Value::Integer(_) => out.push(field(key.clone(), group, label, FieldKind::Integer, false)),
         Value::Float(_) => out.push(field(key.clone(), group, label, FieldKind::Real, false)),
-        Value::String(s) if crate::scenario::de::parse_expression(s.value()).is_ok() => {
+        Value::String(s) if ccmt_engine::scenario::de::parse_expression(s.value()).is_ok() => {
             out.push(field(key.clone(), group, label, FieldKind::Real, false));
         }
         Value::Array(items) => {
@@ -407,7 +407,7 @@ pub fn value_number(doc: &DocumentMut, key: &KeyPath) -> Option<f64> {
     match get(doc, key)?.as_value()? {
         Value::Integer(i) => Some(*i.value() as f64),
         Value::Float(f) => Some(*f.value()),
-        Value::String(s) => crate::scenario::de::parse_expression(s.value()).ok(),
+        Value::String(s) => ccmt_engine::scenario::de::parse_expression(s.value()).ok(),
         _ => None,
     }
 }
@@ -455,7 +455,7 @@ pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
             {
                 return Ok(v);
             }
-            match crate::scenario::de::parse_expression(t) {
+            match ccmt_engine::scenario::de::parse_expression(t) {
                 Ok(x) => {
                     if t.parse::<f64>().is_ok() {
                         Ok(float_value(x))

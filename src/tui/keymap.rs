@@ -16,14 +16,23 @@ pub enum Context {
     Editor,
     Tree,
     Grid,
+    /// Help and messages over the panes. No global key applies there.
+    Popup,
+    /// A yes-or-no question over the panes.
+    Confirm,
+    /// Typing a value or an answer: every other key is text.
+    Input,
 }
 
 impl Context {
-    pub const ALL: [Context; 4] = [
+    pub const ALL: [Context; 7] = [
         Context::Global,
         Context::Editor,
         Context::Tree,
         Context::Grid,
+        Context::Popup,
+        Context::Confirm,
+        Context::Input,
     ];
 
     pub fn table(self) -> &'static str {
@@ -32,6 +41,9 @@ impl Context {
             Context::Editor => "editor",
             Context::Tree => "tree",
             Context::Grid => "grid",
+            Context::Popup => "popup",
+            Context::Confirm => "confirm",
+            Context::Input => "input",
         }
     }
 
@@ -41,7 +53,15 @@ impl Context {
             Context::Editor => "Scenario editor",
             Context::Tree => "Sequence tree",
             Context::Grid => "Cell grid",
+            Context::Popup => "Help and messages",
+            Context::Confirm => "Questions",
+            Context::Input => "Typing a value or an answer",
         }
+    }
+
+    /// Whether keys of the global context apply here too when this context has none.
+    fn falls_back_to_global(self) -> bool {
+        !matches!(self, Context::Popup | Context::Confirm | Context::Input)
     }
 }
 
@@ -117,6 +137,13 @@ actions! {
     XAxis => "x_axis", Grid, "next variable across";
     YAxis => "y_axis", Grid, "next variable down";
     ConfigFilter => "config_filter", Grid, "show one configuration, or all";
+    Yes => "yes", Confirm, "answer yes";
+    No => "no", Confirm, "answer no";
+    Close => "close", Popup, "close help or a message";
+    ScrollDown => "scroll_down", Popup, "scroll the help down";
+    ScrollUp => "scroll_up", Popup, "scroll the help up";
+    Accept => "accept", Input, "keep what was typed";
+    Discard => "discard", Input, "drop what was typed";
 }
 
 /// One key with its modifiers.
@@ -237,7 +264,8 @@ impl Keymap {
         for (section, value) in table {
             let Some(context) = Context::ALL.into_iter().find(|c| c.table() == section) else {
                 return Err(format!(
-                    "{origin}: unknown section [{section}] (valid: global, editor, tree, grid)"
+                    "{origin}: unknown section [{section}] (valid: {})",
+                    Context::ALL.map(Context::table).join(", ")
                 ));
             };
             let toml::Value::Table(actions) = value else {
@@ -278,7 +306,8 @@ impl Keymap {
         Ok(())
     }
 
-    /// The action of a key in a context, or else in the global context.
+    /// The action of a key in a context, or else in the global context (except over popups
+    /// and while typing, where only their own keys act).
     pub fn action(&self, context: Context, event: &KeyEvent) -> Option<Action> {
         let key = Key::from_event(event);
         let find = |ctx: Context| {
@@ -287,7 +316,19 @@ impl Keymap {
                 .find(|(a, keys)| a.context() == ctx && keys.contains(&key))
                 .map(|(a, _)| *a)
         };
-        find(context).or_else(|| find(Context::Global))
+        find(context).or_else(|| {
+            context
+                .falls_back_to_global()
+                .then(|| find(Context::Global))
+                .flatten()
+        })
+    }
+
+    /// The first key of an action, as popups name it in their titles ("y/n").
+    pub fn first(&self, action: Action) -> String {
+        self.keys(action)
+            .first()
+            .map_or_else(|| "(unbound)".to_string(), ToString::to_string)
     }
 
     pub fn keys(&self, action: Action) -> &[Key] {

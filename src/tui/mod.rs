@@ -18,8 +18,7 @@ use std::time::Duration;
 
 use crossterm::event::{self, Event, KeyEventKind};
 
-use crate::cli::CliError;
-use crate::scenario;
+use crate::exit::ExitError;
 use app::{App, AppEvent};
 use editor::ScenarioDocument;
 use keymap::Keymap;
@@ -38,7 +37,7 @@ pub fn user_keymap_path() -> Option<PathBuf> {
 }
 
 /// The keymap: the default, with the user's file merged over it.
-pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, CliError> {
+pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, ExitError> {
     let path = match explicit {
         Some(p) => Some(p.to_path_buf()),
         None => user_keymap_path().filter(|p| p.exists()),
@@ -47,9 +46,9 @@ pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, CliError> {
         None => Ok(Keymap::default_keys()),
         Some(p) => {
             let text = std::fs::read_to_string(&p).map_err(|e| {
-                CliError::Input(format!("{}: cannot read the keymap: {e}", p.display()))
+                ExitError::Input(format!("{}: cannot read the keymap: {e}", p.display()))
             })?;
-            Keymap::with_user_file(&text, &p.display().to_string()).map_err(CliError::Input)
+            Keymap::with_user_file(&text, &p.display().to_string()).map_err(ExitError::Input)
         }
     }
 }
@@ -57,15 +56,15 @@ pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, CliError> {
 /// The scenario the explorer opens: a file, or the embedded default.
 pub fn open_document(
     path: Option<&Path>,
-) -> Result<(ScenarioDocument, crate::model::Model), CliError> {
+) -> Result<(ScenarioDocument, ccmt_engine::model::Model), ExitError> {
     match path {
         Some(p) => Ok(ScenarioDocument::open(p)?),
         None => {
             let document = ScenarioDocument::from_text(
                 None,
-                scenario::EMBEDDED_DEFAULT_NAME,
+                crate::EMBEDDED_SCENARIO_NAME,
                 Path::new("."),
-                scenario::EMBEDDED_DEFAULT,
+                crate::EMBEDDED_SCENARIO,
             )?;
             let model = document.model()?;
             Ok((document, model))
@@ -78,9 +77,9 @@ pub fn run(
     path: Option<&Path>,
     keymap_file: Option<&Path>,
     cache: Option<PathBuf>,
-) -> Result<(), CliError> {
+) -> Result<(), ExitError> {
     if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
-        return Err(CliError::Input(
+        return Err(ExitError::Input(
             "the explorer needs a terminal; for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)".into(),
         ));
     }
@@ -89,7 +88,7 @@ pub fn run(
     let (tx, rx) = mpsc::channel();
     let app = App::with_cache(document, model, keymap, tx.clone(), cache);
     let mut terminal = ratatui::try_init()
-        .map_err(|e| CliError::Failure(format!("cannot set up the terminal: {e}")))?;
+        .map_err(|e| ExitError::Failure(format!("cannot set up the terminal: {e}")))?;
     let stop = Arc::new(AtomicBool::new(false));
     let reader = spawn_reader(tx, Arc::clone(&stop));
     let result = event_loop(&mut terminal, app, &rx);
@@ -127,13 +126,13 @@ fn event_loop(
     terminal: &mut ratatui::DefaultTerminal,
     mut app: App,
     rx: &mpsc::Receiver<AppEvent>,
-) -> Result<(), CliError> {
+) -> Result<(), ExitError> {
     let theme = render::Theme::from_env();
     let panic_test = std::env::var_os(PANIC_TEST_VARIABLE).is_some();
     loop {
         terminal
             .draw(|f| render::draw(f, &mut app, theme))
-            .map_err(|e| CliError::Failure(format!("cannot draw: {e}")))?;
+            .map_err(|e| ExitError::Failure(format!("cannot draw: {e}")))?;
         if panic_test {
             panic!(
                 "{PANIC_TEST_VARIABLE} is set: a forced panic to test that the terminal is restored"
@@ -154,13 +153,13 @@ fn event_loop(
             app.handle(event);
         }
         // SIGTERM (or SIGINT from outside the terminal) ends the explorer at once.
-        if app.quit || crate::cli::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        if app.quit || crate::interrupt::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
             break;
         }
     }
     app.shutdown(Duration::from_millis(200));
-    if crate::cli::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
-        return Err(CliError::Interrupted);
+    if crate::interrupt::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(ExitError::Interrupted);
     }
     Ok(())
 }

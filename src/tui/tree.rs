@@ -4,8 +4,8 @@
 
 use std::collections::HashSet;
 
-use crate::bpa::{ROOT, Tree};
-use crate::map::Map;
+use ccmt_engine::bpa::{ROOT, Tree};
+use ccmt_engine::map::Map;
 
 /// How siblings are ordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,7 +85,7 @@ impl TreeView {
     }
 
     fn children(&self, tree: &Tree, map: &Map, node: u32) -> Vec<u32> {
-        let mut kids: Vec<u32> = crate::report::children(tree, node)
+        let mut kids: Vec<u32> = ccmt_engine::report::children(tree, node)
             .map(|i| i as u32)
             .collect();
         if self.sort == SortOrder::Cell {
@@ -153,7 +153,7 @@ impl TreeView {
     }
 
     fn has_children(tree: &Tree, node: u32) -> bool {
-        !crate::report::children(tree, node).is_empty()
+        !ccmt_engine::report::children(tree, node).is_empty()
     }
 
     /// Expands the selected node, or moves into its first child when it is open.

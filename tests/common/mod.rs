@@ -3,11 +3,11 @@
 //! without a scenario file.
 #![allow(dead_code)]
 
-use ccmt::components::{ConfigTransitions, StepMatrix};
-use ccmt::map::{BuildControl, Extent, Map, MapRequest, Quadrature, build_map};
-use ccmt::space::{Cell, CellSpace, ConfigId, Discrete, RegionId, Variable};
-use ccmt::system::System;
-use ccmt::topevent::TopEvent;
+use ccmt_engine::components::{ConfigTransitions, StepMatrix};
+use ccmt_engine::map::{BuildControl, Extent, Map, MapRequest, Quadrature, build_map};
+use ccmt_engine::space::{Cell, CellSpace, ConfigId, Discrete, RegionId, Variable};
+use ccmt_engine::system::System;
+use ccmt_engine::topevent::TopEvent;
 
 /// Where one sample point goes.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -46,6 +46,13 @@ impl TableSystem {
 impl System for TableSystem {
     fn kind(&self) -> &'static str {
         "table"
+    }
+
+    fn fingerprint(&self) -> String {
+        format!(
+            "{} {} {:?} {:?}",
+            self.cells, self.samples, self.modes, self.targets
+        )
     }
 
     fn modes(&self) -> &[Discrete] {
@@ -182,9 +189,16 @@ pub fn slow_scenario(dir: &std::path::Path) -> std::path::PathBuf {
 /// test checks nothing here.
 pub fn tool_missing(message: &str) {
     if std::env::var("CCMT_REQUIRE_TOOLS").is_ok_and(|v| v == "1") {
-        panic!("{message}");
+        panic!("{message} (CCMT_REQUIRE_TOOLS=1 makes a missing tool a failure)");
     }
-    eprintln!("skipped: {message}");
+    // Straight to the process's stderr: the test harness captures `eprintln!` of a passing
+    // test, and a skip must be seen.
+    use std::io::Write as _;
+    let test = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    let _ = writeln!(std::io::stderr(), "skipped: {test}: {message}");
 }
 
 /// Every file under a directory, recursively.
@@ -202,11 +216,12 @@ pub fn files_under(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
 }
 
 /// The shipped tank with a 10 h step: the same system and failure laws, fewer checks.
-pub fn tank_with_10_h_steps() -> (ccmt::model::Model, ccmt::montecarlo::Start) {
+pub fn tank_with_10_h_steps() -> (ccmt_engine::model::Model, ccmt_engine::montecarlo::Start) {
     let text = std::fs::read_to_string("scenarios/holdup-tank.toml").unwrap();
     let text = text.replacen("dt = \"1/6\"", "dt = 10", 1);
-    let parsed = ccmt::scenario::parse("tank.toml", &text, std::path::Path::new(".")).unwrap();
-    let model = ccmt::model::Model::from_parsed(&parsed).unwrap();
-    let start = ccmt::montecarlo::Start::from_scenario(&parsed, &model);
+    let parsed =
+        ccmt_engine::scenario::parse("tank.toml", &text, std::path::Path::new(".")).unwrap();
+    let model = ccmt_engine::model::Model::from_parsed(&parsed).unwrap();
+    let start = ccmt_engine::montecarlo::Start::from_scenario(&parsed, &model);
     (model, start)
 }

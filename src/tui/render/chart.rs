@@ -10,8 +10,8 @@ use ratatui::text::Span;
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph};
 
 use super::{Theme, explain_note, focused};
-use crate::report::fmt_probability;
 use crate::tui::app::{App, Focus, curve};
+use ccmt_engine::report::fmt_probability;
 
 const NOTE: &str = "Forward evolution P(k+1) = Q P(k) from the initial cell, with the Top Event absorbing: the probability of having reached it by step k. The dotted curve is the design before the last edit.";
 
@@ -47,7 +47,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             Paragraph::new(format!(
                 "The Top Event is not reached within {} steps ({} {}) from the initial state.",
                 values.len().saturating_sub(1),
-                crate::report::fmt_number(
+                ccmt_engine::report::fmt_number(
                     values.len().saturating_sub(1) as f64 * app.model.dt_in_unit()
                 ),
                 app.model.time_unit.symbol()
@@ -113,7 +113,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             Axis::default()
                 .title(format!(
                     "step k (dt = {} {})",
-                    crate::report::fmt_number(app.model.dt_in_unit()),
+                    ccmt_engine::report::fmt_number(app.model.dt_in_unit()),
                     app.model.time_unit.symbol()
                 ))
                 .bounds([0.0, steps])

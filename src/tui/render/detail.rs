@@ -9,12 +9,12 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Wrap};
 
 use super::{Theme, explain_note, focused};
-use crate::bpa::ROOT;
-use crate::map::Map;
-use crate::model::Model;
-use crate::report::{fmt_probability, fmt_range, step_view};
-use crate::space::{Cell, RegionKind};
 use crate::tui::app::{App, Focus};
+use ccmt_engine::bpa::ROOT;
+use ccmt_engine::map::Map;
+use ccmt_engine::model::Model;
+use ccmt_engine::report::{fmt_probability, fmt_range, step_view};
+use ccmt_engine::space::{Cell, RegionKind};
 
 const NOTE: &str = "g: the share of the cell's sample points that one step of the simulator carries into the next cell. h: the probability of the component change over the step. Their product q is the step probability; the path probability multiplies the steps up to the Top Event.";
 
@@ -42,7 +42,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
 
 fn node_lines<'a>(
     app: &App,
-    tree: &crate::bpa::Tree,
+    tree: &ccmt_engine::bpa::Tree,
     map: &Map,
     node: u32,
     theme: Theme,
@@ -182,7 +182,7 @@ fn node_lines<'a>(
 }
 
 /// Component changes from one cell to the next, in words (" Minor Brake Fault,").
-fn changes(space: &crate::space::CellSpace, from: Cell, to: Cell) -> String {
+fn changes(space: &ccmt_engine::space::CellSpace, from: Cell, to: Cell) -> String {
     let a = space.config_states(from.config);
     let b = space.config_states(to.config);
     let list: Vec<String> = space
@@ -234,7 +234,7 @@ fn into_event(model: &Model, map: &Map, cell: Cell, event: usize) -> (u32, f64) 
     (arrivals, h_total)
 }
 
-fn event_lines<'a>(app: &App, tree: &crate::bpa::Tree, theme: Theme) -> Vec<Line<'a>> {
+fn event_lines<'a>(app: &App, tree: &ccmt_engine::bpa::Tree, theme: Theme) -> Vec<Line<'a>> {
     let e = &app.model.top_events[tree.params.event];
     let mut out = vec![Line::styled(
         format!("Top Event: {}", e.name),
@@ -251,8 +251,8 @@ fn event_lines<'a>(app: &App, tree: &crate::bpa::Tree, theme: Theme) -> Vec<Line
                 out.push(Line::raw(format!(
                     "  {} in [{}, {}] {}",
                     v.label,
-                    crate::report::fmt_number(lo),
-                    crate::report::fmt_number(hi),
+                    ccmt_engine::report::fmt_number(lo),
+                    ccmt_engine::report::fmt_number(hi),
                     v.unit
                 )));
             }

@@ -11,9 +11,9 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::{Theme, explain_note, focused};
-use crate::bpa::ROOT;
-use crate::space::RegionKind;
 use crate::tui::app::{App, Focus};
+use ccmt_engine::bpa::ROOT;
+use ccmt_engine::space::RegionKind;
 
 /// Glyphs from below 1e-8 (first) to at least 0.1 (last).
 pub const RAMP: [char; 9] = ['.', ':', '-', '=', '+', '*', '#', '%', '@'];
@@ -37,7 +37,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let config = match app.grid.config {
         None => "all configurations".to_string(),
         Some(c) => {
-            let states = space.config_states(crate::space::ConfigId(c));
+            let states = space.config_states(ccmt_engine::space::ConfigId(c));
             space
                 .components
                 .iter()
@@ -82,7 +82,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             Some(y) => (ranges[y].0..=ranges[y].1).map(|j| j as usize).collect(),
             None => (0..space.configs())
                 .filter(|&c| {
-                    let states = space.config_states(crate::space::ConfigId(c));
+                    let states = space.config_states(ccmt_engine::space::ConfigId(c));
                     e.components
                         .iter()
                         .zip(&states)
@@ -150,8 +150,8 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     for r in 0..height {
         let ys = span(height - 1 - r, ny, height);
         let label = match yv {
-            Some(v) => crate::report::fmt_number(v.range(ys.start as u32).0),
-            None => space.vector_config(crate::space::ConfigId(ys.start as u32)),
+            Some(v) => ccmt_engine::report::fmt_number(v.range(ys.start as u32).0),
+            None => space.vector_config(ccmt_engine::space::ConfigId(ys.start as u32)),
         };
         let mut spans = vec![Span::styled(
             format!("{:>8} ", clip_left(&label, 8)),
@@ -200,9 +200,9 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         format!(
             "{:>8} {}{:>w$}",
             "",
-            crate::report::fmt_number(lo),
-            crate::report::fmt_number(hi),
-            w = width.saturating_sub(crate::report::fmt_number(lo).len())
+            ccmt_engine::report::fmt_number(lo),
+            ccmt_engine::report::fmt_number(hi),
+            w = width.saturating_sub(ccmt_engine::report::fmt_number(lo).len())
         ),
         theme.dim(),
     ));

@@ -39,7 +39,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             Span::raw(format!(" {:>3.0}% ", 100.0 * p.ratio())),
         ];
         let detail = match job.kind {
-            crate::jobs::JobKind::Map => format!(
+            ccmt_engine::jobs::JobKind::Map => format!(
                 "{}/{} cells · {:.0} samples/s · {} · elapsed {} · ETA {eta}",
                 p.done,
                 p.known,
@@ -47,7 +47,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 p.note,
                 seconds(p.elapsed)
             ),
-            crate::jobs::JobKind::Analysis => {
+            ccmt_engine::jobs::JobKind::Analysis => {
                 format!("{} · elapsed {}", p.note, seconds(p.elapsed))
             }
         };

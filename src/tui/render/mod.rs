@@ -214,7 +214,7 @@ fn keybar_actions(context: Context, editing: bool) -> Vec<Action> {
             Sort,
         ],
         Context::Grid => vec![XAxis, YAxis, ConfigFilter],
-        Context::Global => vec![],
+        Context::Global | Context::Popup | Context::Confirm | Context::Input => vec![],
     };
     list.extend([
         FocusNext, ViewGrid, BuildMap, RunBpa, Cancel, Save, Explain, Help, Quit,
@@ -226,14 +226,23 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let editing = app.editor.editing.is_some();
     let mut spans = Vec::new();
     if editing {
-        spans.push(Span::styled(" Enter", theme.key()));
+        spans.push(Span::styled(
+            format!(" {}", app.keymap.first(Action::Accept)),
+            theme.key(),
+        ));
         spans.push(Span::raw(" keep  "));
-        spans.push(Span::styled("Esc", theme.key()));
+        spans.push(Span::styled(app.keymap.first(Action::Discard), theme.key()));
         spans.push(Span::raw(" drop  "));
-        spans.push(Span::styled("Ctrl-C", theme.key()));
+        spans.push(Span::styled(
+            app.keymap.first(Action::ForceQuit),
+            theme.key(),
+        ));
         spans.push(Span::raw(" quit"));
     } else if app.popup.is_some() {
-        spans.push(Span::styled(" Esc", theme.key()));
+        spans.push(Span::styled(
+            format!(" {}", app.keymap.first(Action::Close)),
+            theme.key(),
+        ));
         spans.push(Span::raw(" close"));
     } else {
         let short = |a: Action| -> &'static str {

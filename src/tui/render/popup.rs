@@ -8,7 +8,7 @@ use ratatui::widgets::{Clear, Paragraph, Wrap};
 
 use super::Theme;
 use crate::tui::app::{App, Popup};
-use crate::tui::keymap::Context;
+use crate::tui::keymap::{Action, Context};
 
 fn centred(area: Rect, width: u16, height: u16) -> Rect {
     let [v] = Layout::vertical([Constraint::Length(height.min(area.height))])
@@ -43,7 +43,15 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             frame.render_widget(Clear, rect);
             frame.render_widget(
                 Paragraph::new(lines)
-                    .block(theme.block(" Help · Esc closes · j/k scroll ", true))
+                    .block(theme.block(
+                        format!(
+                            " Help · {} closes · {}/{} scroll ",
+                            app.keymap.first(Action::Close),
+                            app.keymap.first(Action::ScrollDown),
+                            app.keymap.first(Action::ScrollUp)
+                        ),
+                        true,
+                    ))
                     .wrap(Wrap { trim: false })
                     .scroll((*scroll, 0)),
                 rect,
@@ -55,7 +63,14 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             frame.render_widget(
                 Paragraph::new(message.as_str())
                     .wrap(Wrap { trim: true })
-                    .block(theme.block(" Confirm · y/n ", true)),
+                    .block(theme.block(
+                        format!(
+                            " Confirm · {}/{} ",
+                            app.keymap.first(Action::Yes),
+                            app.keymap.first(Action::No)
+                        ),
+                        true,
+                    )),
                 rect,
             );
         }
@@ -63,8 +78,14 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             let rect = centred(area, 70, 3);
             frame.render_widget(Clear, rect);
             frame.render_widget(
-                Paragraph::new(format!("{}▏", input.value()))
-                    .block(theme.block(format!(" {title} · Enter · Esc "), true)),
+                Paragraph::new(format!("{}▏", input.value())).block(theme.block(
+                    format!(
+                        " {title} · {} · {} ",
+                        app.keymap.first(Action::Accept),
+                        app.keymap.first(Action::Discard)
+                    ),
+                    true,
+                )),
                 rect,
             );
         }
@@ -75,7 +96,10 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 Paragraph::new(text.as_str())
                     .wrap(Wrap { trim: true })
                     .style(theme.error())
-                    .block(theme.block(format!(" {title} · Esc "), true)),
+                    .block(theme.block(
+                        format!(" {title} · {} ", app.keymap.first(Action::Close)),
+                        true,
+                    )),
                 rect,
             );
         }

@@ -8,9 +8,9 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
 use super::{Theme, explain_note, focused};
-use crate::bpa::ROOT;
-use crate::report::{children, fmt_probability};
 use crate::tui::app::{App, Focus};
+use ccmt_engine::bpa::ROOT;
+use ccmt_engine::report::{children, fmt_probability};
 
 const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root. Paths below ε are pruned and not shown.";
 

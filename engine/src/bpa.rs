@@ -1,0 +1,373 @@
+//! The Backtracking Process Algorithm (semantics §5): a breadth-first search backwards from the
+//! Top Event over the chain's predecessor lists, keeping every path whose probability is at least
+//! the truncation `ε`, up to depth `K`; the ranked sequences; and the coverage of the
+//! truncation against the exact total from backward products.
+
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use crate::markov::Chain;
+
+/// Parent of the depth-1 nodes: the Top Event itself.
+pub const ROOT: u32 = u32::MAX;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BpaParams {
+    /// Index of the Top Event in the model.
+    pub event: usize,
+    /// Search depth `K`, in time steps.
+    pub depth: usize,
+    /// Truncation `ε`: paths below it are pruned. 0 keeps every path (exponential; tests).
+    pub truncation: f64,
+    /// Most nodes the tree may hold.
+    pub node_cap: u64,
+}
+
+/// A node of the tree: a cell from which the Top Event is reached along the path to the root.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Node {
+    /// Chain state of the cell.
+    pub state: u64,
+    /// Parent node, or `ROOT`.
+    pub parent: u32,
+    /// Steps to the Top Event (1 for a cell that enters it in one step).
+    pub depth: u16,
+    pub first_child: u32,
+    pub child_count: u32,
+    /// `q(parent's cell | this cell)`; for depth 1, the probability of entering the event.
+    pub step_probability: f64,
+    /// Product of step probabilities up to the root.
+    pub path_probability: f64,
+}
+
+impl Node {
+    /// A node without children yet.
+    fn new(state: usize, parent: u32, depth: usize, step: f64, path: f64) -> Self {
+        Self {
+            state: state as u64,
+            parent,
+            depth: depth as u16,
+            first_child: 0,
+            child_count: 0,
+            step_probability: step,
+            path_probability: path,
+        }
+    }
+
+    pub fn children(&self) -> Range<usize> {
+        self.first_child as usize..(self.first_child + self.child_count) as usize
+    }
+}
+
+/// Why a search ended early.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Stop {
+    /// The tree reached the node cap while expanding depth `depth`.
+    NodeCap {
+        cap: u64,
+        depth: usize,
+    },
+    Cancelled,
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Stop::NodeCap { cap, depth } => write!(
+                f,
+                "the search stopped at the node cap of {cap} nodes while expanding depth {depth}; the tree is incomplete (raise analysis.node_cap or the truncation)"
+            ),
+            Stop::Cancelled => f.write_str("the search was cancelled; the tree is incomplete"),
+        }
+    }
+}
+
+/// Total path probability at one depth: kept by the search, and exact (`ε = 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DepthCoverage {
+    pub depth: usize,
+    pub nodes: u64,
+    pub kept: f64,
+    pub exact: f64,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coverage {
+    pub kept: f64,
+    pub exact: f64,
+    pub per_depth: Vec<DepthCoverage>,
+}
+
+impl Coverage {
+    /// Share of the exact total that the truncated tree keeps.
+    pub fn fraction(&self) -> f64 {
+        if self.exact > 0.0 {
+            self.kept / self.exact
+        } else {
+            1.0
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tree {
+    pub params: BpaParams,
+    pub nodes: Vec<Node>,
+    /// The depth-1 nodes (children of the Top Event).
+    pub roots: Range<usize>,
+    pub stop: Option<Stop>,
+    /// Predecessor edges looked at.
+    pub edges_examined: u64,
+    /// Candidates dropped because their path probability fell below `ε`.
+    pub pruned: u64,
+    pub coverage: Coverage,
+    pub seconds: f64,
+}
+
+/// Runs the BPA. `cancel` is checked every 4096 nodes.
+pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>) -> Tree {
+    let started = Instant::now();
+    let eps = params.truncation;
+    let keep = move |p: f64| p > 0.0 && p >= eps;
+    let exact_by_depth = chain.first_passage(params.event, params.depth);
+    let mut nodes: Vec<Node> = Vec::new();
+    let mut stop = None;
+    let mut pruned = 0u64;
+    let mut edges = 0u64;
+    let cap = params.node_cap;
+
+    // Depth 1: every live cell that enters the event in one step.
+    let first = &exact_by_depth[0];
+    let mut level: Vec<Node> = Vec::new();
+    for (s, &p) in first.iter().enumerate() {
+        if p > 0.0 && chain.is_live(s) {
+            edges += 1;
+            if keep(p) {
+                level.push(Node::new(s, ROOT, 1, p, p));
+            } else {
+                pruned += 1;
+            }
+        }
+    }
+    sort_siblings(&mut level);
+    if level.len() as u64 > cap {
+        level.truncate(cap as usize);
+        stop = Some(Stop::NodeCap { cap, depth: 1 });
+    }
+    nodes.extend(level);
+    let roots = 0..nodes.len();
+    // Nodes and path probability kept per depth, summed in the order of the node array.
+    let mut kept = Kept::default();
+    kept.add(1, &nodes);
+
+    let mut current = roots.clone();
+    let mut depth = 1;
+    let mut buckets: Vec<u32> = Vec::new();
+    'levels: while depth < params.depth && stop.is_none() && !current.is_empty() {
+        depth += 1;
+        let next_start = nodes.len();
+        // Expand the level's nodes in the order of their states, so that their predecessor
+        // lists are read front to back rather than at random; each node's children still end up
+        // together, so the order of the level does not change the tree.
+        let order = by_state(
+            &nodes[current.clone()],
+            current.start,
+            chain.state_count(),
+            &mut buckets,
+        );
+        // Room for the next level at the branching seen so far, within the cap.
+        let branching = nodes.len() as f64 / (nodes.len() - current.len()).max(1) as f64;
+        let expect = (current.len() as f64 * branching.max(1.0)) as u64;
+        nodes.reserve(expect.min(cap.saturating_sub(nodes.len() as u64)) as usize);
+        for (done, parent) in order.iter().enumerate() {
+            let i = parent.index as usize;
+            if done % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                stop = Some(Stop::Cancelled);
+                break 'levels;
+            }
+            // The children go straight to the end of the array, then are sorted in place.
+            let first = nodes.len();
+            // Everything the closure reads is copied in, so the hot loop keeps it in registers
+            // rather than reloading it around every push.
+            let (from, out) = (parent.path_probability, &mut nodes);
+            let visited = chain.for_each_predecessor(parent.state as usize, move |pred, q| {
+                let path = from * q;
+                if keep(path) {
+                    out.push(Node::new(pred, i as u32, depth, q, path));
+                }
+            });
+            edges += visited;
+            pruned += visited - (nodes.len() - first) as u64;
+            sort_siblings(&mut nodes[first..]);
+            let full = nodes.len() as u64 > cap;
+            if full {
+                nodes.truncate(cap as usize);
+            }
+            nodes[i].first_child = first as u32;
+            nodes[i].child_count = (nodes.len() - first) as u32;
+            kept.add(depth, &nodes[first..]);
+            if full {
+                stop = Some(Stop::NodeCap { cap, depth });
+                break 'levels;
+            }
+        }
+        current = next_start..nodes.len();
+    }
+
+    let coverage = coverage(chain, &kept, &exact_by_depth);
+    Tree {
+        params,
+        nodes,
+        roots,
+        stop,
+        edges_examined: edges,
+        pruned,
+        coverage,
+        seconds: started.elapsed().as_secs_f64(),
+    }
+}
+
+/// A node of the level being expanded, copied out so that the expansion reads the level
+/// front to back instead of fetching each parent from the node array at random.
+#[derive(Clone, Copy)]
+struct Parent {
+    index: u32,
+    state: u64,
+    path_probability: f64,
+}
+
+/// A level's nodes (`first + k`) ordered by state: a counting sort over the states when the
+/// level is large next to the state space, a comparison sort otherwise.
+fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>) -> Vec<Parent> {
+    let parent = |k: usize, n: &Node| Parent {
+        index: (first + k) as u32,
+        state: n.state,
+        path_probability: n.path_probability,
+    };
+    if level.len() < states / 8 {
+        let mut out: Vec<Parent> = level
+            .iter()
+            .enumerate()
+            .map(|(k, n)| parent(k, n))
+            .collect();
+        out.sort_unstable_by_key(|p| (p.state, p.index));
+        return out;
+    }
+    buckets.clear();
+    buckets.resize(states + 1, 0);
+    for n in level {
+        buckets[n.state as usize + 1] += 1;
+    }
+    for s in 0..states {
+        buckets[s + 1] += buckets[s];
+    }
+    let empty = Parent {
+        index: 0,
+        state: 0,
+        path_probability: 0.0,
+    };
+    let mut out = vec![empty; level.len()];
+    for (k, n) in level.iter().enumerate() {
+        let slot = &mut buckets[n.state as usize];
+        out[*slot as usize] = parent(k, n);
+        *slot += 1;
+    }
+    out
+}
+
+/// Nodes and path probability kept, per depth.
+#[derive(Default)]
+struct Kept {
+    nodes: Vec<u64>,
+    probability: Vec<f64>,
+}
+
+impl Kept {
+    fn add(&mut self, depth: usize, nodes: &[Node]) {
+        if self.nodes.len() < depth {
+            self.nodes.resize(depth, 0);
+            self.probability.resize(depth, 0.0);
+        }
+        self.nodes[depth - 1] += nodes.len() as u64;
+        let sum = &mut self.probability[depth - 1];
+        for n in nodes {
+            *sum += n.path_probability;
+        }
+    }
+}
+
+/// Siblings in decreasing path probability; ties by state (siblings' states differ), so the
+/// order is reproducible.
+fn sort_siblings(nodes: &mut [Node]) {
+    // Path probabilities are positive and finite, so their bits order like the numbers: one
+    // integer key compares faster than `total_cmp` and then the state.
+    nodes.sort_unstable_by_key(|n| {
+        debug_assert!(n.path_probability > 0.0 && n.path_probability.is_finite());
+        (u128::from(!n.path_probability.to_bits()) << 64) | u128::from(n.state)
+    });
+}
+
+fn coverage(chain: &Chain<'_>, kept: &Kept, exact_by_depth: &[Vec<f64>]) -> Coverage {
+    let per_depth: Vec<DepthCoverage> = exact_by_depth
+        .iter()
+        .enumerate()
+        .map(|(d, f)| DepthCoverage {
+            depth: d + 1,
+            nodes: kept.nodes.get(d).copied().unwrap_or(0),
+            kept: kept.probability.get(d).copied().unwrap_or(0.0),
+            exact: f
+                .iter()
+                .enumerate()
+                .filter(|&(s, _)| chain.is_live(s))
+                .map(|(_, p)| p)
+                .sum(),
+        })
+        .collect();
+    Coverage {
+        kept: per_depth.iter().map(|d| d.kept).sum(),
+        exact: per_depth.iter().map(|d| d.exact).sum(),
+        per_depth,
+    }
+}
+
+impl Tree {
+    /// Node indices ranked by path probability (highest first); ties by depth, then by the
+    /// sequence's states from its start cell on, so the ranking depends only on the tree's
+    /// content, not on the order the search built it in.
+    pub fn ranked(&self) -> Vec<u32> {
+        let mut order: Vec<u32> = (0..self.nodes.len() as u32).collect();
+        let states_from = |mut i: u32| {
+            std::iter::from_fn(move || {
+                (i != ROOT).then(|| {
+                    let n = &self.nodes[i as usize];
+                    i = n.parent;
+                    n.state
+                })
+            })
+        };
+        order.sort_by(|&a, &b| {
+            let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
+            nb.path_probability
+                .total_cmp(&na.path_probability)
+                .then(na.depth.cmp(&nb.depth))
+                .then_with(|| states_from(a).cmp(states_from(b)))
+        });
+        order
+    }
+
+    /// The nodes of a sequence, from its start cell (the node) up to the depth-1 node.
+    pub fn path(&self, node: u32) -> Vec<u32> {
+        let mut out = Vec::with_capacity(self.nodes[node as usize].depth as usize);
+        let mut at = node;
+        while at != ROOT {
+            out.push(at);
+            at = self.nodes[at as usize].parent;
+        }
+        out
+    }
+
+    pub fn is_complete(&self) -> bool {
+        self.stop.is_none()
+    }
+}

@@ -1,0 +1,30 @@
+//! ccmt-engine: Markov/Cell-to-Cell Mapping (Markov/CCMT) and the Backtracking Process
+//! Algorithm, with no terminal and no command line.
+//!
+//! A continuous state space cut into cells, component failure matrices, a simulator that
+//! builds the cell-to-cell map by sampling, forward evolution of the Markov chain, the backward
+//! search for the risk-significant sequences into a Top Event, Monte Carlo of the continuous
+//! system, and the reports and model exports. The `ccmt` package puts the command line and
+//! the terminal explorer on top of these calls. "semantics §N" in comments refers to section N
+//! of `docs/semantics.md`, which states what is computed, term by term.
+//!
+//! Layers, each importing only those above it in this list: `space`, `random`, `fsutil`;
+//! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
+//! scenario); `markov`; `bpa`, `montecarlo`; `report`, `export`, `synthetic`; `jobs`.
+
+pub mod bpa;
+pub mod components;
+pub mod export;
+pub mod fsutil;
+pub mod jobs;
+pub mod map;
+pub mod markov;
+pub mod model;
+pub mod montecarlo;
+pub mod random;
+pub mod report;
+pub mod scenario;
+pub mod space;
+pub mod synthetic;
+pub mod system;
+pub mod topevent;

@@ -1,0 +1,193 @@
+//! The command line's grammar: global options, the commands and their arguments (clap).
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use crate::exit::ExitError;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "ccmt",
+    version,
+    about = "Markov/CCMT and the Backtracking Process Algorithm: which fault sequences lead a dynamic system into its Top Event",
+    long_about = None,
+)]
+pub struct Cli {
+    /// Worker threads for map building (default: one per core).
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+    /// No progress display on stderr.
+    #[arg(long, short, global = true)]
+    pub quiet: bool,
+    /// Where built maps are cached (default: $XDG_CACHE_HOME/ccmt or ~/.cache/ccmt).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
+    /// Neither read nor write the map cache.
+    #[arg(long, global = true)]
+    pub no_cache: bool,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Open the interactive explorer (the default with no command): edit, run, browse.
+    Tui {
+        /// Scenario file (default: the embedded paper baseline).
+        scenario: Option<PathBuf>,
+        /// Keymap file merged over the default (default: ~/.config/ccmt/keymap.toml if present).
+        #[arg(long, value_name = "FILE")]
+        keymap: Option<PathBuf>,
+    },
+    /// Validate a scenario and print its cell counts, memory estimate and Top Event cells.
+    Check { scenario: PathBuf },
+    /// Build the cell-to-cell map and print its statistics.
+    Map {
+        scenario: PathBuf,
+        #[arg(long, value_enum, default_value_t = MapFormat::Text)]
+        format: MapFormat,
+    },
+    /// Build the map and run the BPA: the risk-significant sequences into the Top Event.
+    Run(RunArgs),
+    /// Timings of the hot loops: forward evolution, the BPA, map building.
+    Bench {
+        #[command(subcommand)]
+        what: super::bench::BenchCommand,
+    },
+    /// Write the mapped chain (q, with the Top Event and sinks absorbing) for a model checker.
+    Export {
+        scenario: PathBuf,
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        /// The file to write (for prism: the stem of the .tra, .lab and .sta files).
+        #[arg(long, short, value_name = "PATH")]
+        output: PathBuf,
+        /// The Top Event labelled `top_event` (default: the first one).
+        #[arg(long, value_name = "NAME")]
+        top_event: Option<String>,
+    },
+    /// Forward evolution: the probability in the Top Event and in each sink, step by step.
+    Forward(ForwardArgs),
+    /// Monte Carlo of the continuous system: the probability of each Top Event by time, with
+    /// 95 % intervals, to check the chain against.
+    Simulate(super::simulate::SimulateArgs),
+}
+
+/// The arguments of `ccmt run`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RunArgs {
+    pub scenario: PathBuf,
+    #[command(flatten)]
+    pub analysis: AnalysisArgs,
+    #[arg(long, value_enum, default_value_t = RunFormat::Text)]
+    pub format: RunFormat,
+    /// Write the report to this file (atomically) instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Ranked sequences to list; 0 lists all (default: 25 for text, all otherwise).
+    #[arg(long, value_name = "N")]
+    pub top: Option<usize>,
+    /// Tree nodes to draw in text output; 0 draws all.
+    #[arg(long, value_name = "N", default_value_t = 200)]
+    pub tree_nodes: usize,
+}
+
+/// The arguments of `ccmt forward`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ForwardArgs {
+    pub scenario: PathBuf,
+    /// Number of time steps.
+    #[arg(long, value_name = "N")]
+    pub steps: usize,
+    /// Report every N-th step (and the last).
+    #[arg(long, value_name = "N", default_value_t = 1,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: u64,
+    /// The Top Event reported as `top_event` (default: the first one).
+    #[arg(long, value_name = "NAME")]
+    pub top_event: Option<String>,
+    #[arg(long, value_enum, default_value_t = TableFormat::Text)]
+    pub format: TableFormat,
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// The unified Markov binary format (Storm, PRISM): a tar of index.json and arrays.
+    Umb,
+    /// Storm's explicit DRN text format.
+    Drn,
+    /// PRISM's explicit files: OUTPUT.tra, OUTPUT.lab and OUTPUT.sta.
+    Prism,
+}
+
+#[derive(Debug, Clone, clap::Args)]
+pub struct AnalysisArgs {
+    /// Search depth K in time steps (overrides analysis.depth).
+    #[arg(long, value_name = "K")]
+    pub depth: Option<i64>,
+    /// Truncation ε in (0, 1] (overrides analysis.truncation).
+    #[arg(long, value_name = "EPS")]
+    pub truncation: Option<f64>,
+    /// Most tree nodes (overrides analysis.node_cap).
+    #[arg(long, value_name = "N")]
+    pub node_cap: Option<u64>,
+    /// Which Top Event to search back from (default: the first one).
+    #[arg(long, value_name = "NAME")]
+    pub top_event: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MapFormat {
+    Text,
+    Json,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunFormat {
+    Text,
+    Json,
+    Csv,
+    Dot,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TableFormat {
+    Text,
+    Json,
+    Csv,
+}
+
+/// What every command of one invocation shares.
+#[derive(Debug, Clone)]
+pub struct Globals {
+    /// Show progress on stderr.
+    pub progress: bool,
+    /// No notes on stderr.
+    pub quiet: bool,
+    /// The map cache's directory, unless `--no-cache`.
+    pub cache: Option<PathBuf>,
+}
+
+impl Cli {
+    /// The global options, checked.
+    pub fn globals(&self) -> Result<Globals, ExitError> {
+        if self.threads == Some(0) {
+            return Err(ExitError::Input("--threads must be at least 1".into()));
+        }
+        Ok(Globals {
+            progress: !self.quiet && std::io::stderr().is_terminal(),
+            quiet: self.quiet,
+            cache: if self.no_cache {
+                None
+            } else {
+                self.cache_dir
+                    .clone()
+                    .or_else(ccmt_engine::map::cache::default_dir)
+            },
+        })
+    }
+}

@@ -1,0 +1,69 @@
+//! The command line's way to a model's map: the engine's load-or-build path, with a progress
+//! line on stderr when asked and the cache's notes as warnings.
+
+use std::time::Duration;
+
+use ccmt_engine::map::{
+    BuildControl, CacheNote, Map, MapError, MapOrigin, MapProgress, load_or_build,
+};
+use ccmt_engine::model::Model;
+
+use super::Globals;
+use crate::exit::ExitError;
+use crate::interrupt::INTERRUPTED;
+
+/// The model's map and whether it came from the cache.
+pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitError> {
+    let bar = globals.progress.then(|| {
+        let bar = indicatif::ProgressBar::new_spinner();
+        bar.enable_steady_tick(Duration::from_millis(100));
+        bar.set_message("mapping…");
+        bar
+    });
+    let report = |p: &MapProgress| {
+        if let Some(bar) = &bar {
+            bar.set_message(format!(
+                "mapping: level {}, {} of {} cells, {} samples, {:.0} samples/s",
+                p.level,
+                p.cells_done,
+                p.cells_known,
+                p.samples_done,
+                p.samples_per_second()
+            ));
+        }
+    };
+    let control = BuildControl {
+        cancel: Some(&INTERRUPTED),
+        progress: Some(&report),
+        max_cells: None,
+    };
+    let quiet = globals.quiet;
+    let result = load_or_build(
+        &model.map_request(),
+        &model.map_identity(),
+        globals.cache.as_deref(),
+        None,
+        &control,
+        &mut |note| {
+            if quiet {
+                return;
+            }
+            let line = match note {
+                CacheNote::NotUsed(_) => format!("note: {note}"),
+                CacheNote::NotSaved(..) => format!("warning: {note}"),
+            };
+            match &bar {
+                Some(bar) => bar.suspend(|| eprintln!("{line}")),
+                None => eprintln!("{line}"),
+            }
+        },
+    );
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    match result {
+        Ok((map, origin)) => Ok((map, origin == MapOrigin::Cache)),
+        Err(MapError::Cancelled) => Err(ExitError::Interrupted),
+        Err(e) => Err(ExitError::Failure(e.to_string())),
+    }
+}

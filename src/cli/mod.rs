@@ -1,0 +1,101 @@
+//! The headless command line: `check`, `map`, `run`, `forward`, `export`, `simulate` and
+//! `bench`, for scripts and tests. A thin front end over the engine: parse arguments, call the
+//! engine, render a report. Exit status 0 on success, 2 for invalid input, 1 for any other
+//! failure, 130 when interrupted.
+
+mod args;
+mod bench;
+mod export;
+mod forward;
+mod maps;
+mod output;
+mod run;
+mod simulate;
+
+pub use args::{
+    AnalysisArgs, Cli, Command, ExportFormat, ForwardArgs, Globals, MapFormat, RunArgs, RunFormat,
+    TableFormat,
+};
+
+use ccmt_engine::map::Map;
+use ccmt_engine::markov::Chain;
+use ccmt_engine::model::{self, Model};
+use ccmt_engine::report;
+
+use crate::exit::ExitError;
+use output::{pretty, write_out};
+
+/// Runs a headless command on `threads` map-building threads (default: one per core). Output
+/// goes to stdout; progress and warnings to stderr.
+pub fn run(command: Command, globals: &Globals, threads: Option<usize>) -> Result<(), ExitError> {
+    let pool = match threads {
+        Some(n) => Some(
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| ExitError::Failure(format!("cannot start {n} threads: {e}")))?,
+        ),
+        None => None,
+    };
+    let work = || execute(command, globals);
+    match pool {
+        Some(pool) => pool.install(work),
+        None => work(),
+    }
+}
+
+/// Runs a headless command: computes, then writes its report (only once the work is done, so
+/// an interrupted run writes nothing).
+fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
+    match command {
+        Command::Tui { .. } => Err(ExitError::Failure(
+            "the explorer is not a headless command".into(),
+        )),
+        Command::Simulate(args) => simulate::execute(args, globals.progress),
+        Command::Bench { what } => bench::execute(what),
+        Command::Check { scenario } => {
+            let model = model::load(&scenario)?;
+            write_out(None, &mut |w| {
+                w.write_all(report::check::text(&model).as_bytes())
+            })
+        }
+        Command::Map { scenario, format } => {
+            let model = model::load(&scenario)?;
+            let (map, cached) = maps::map_for(&model, globals)?;
+            let text = match format {
+                MapFormat::Text => report::map::text(&model, &map, cached),
+                MapFormat::Json => pretty(&report::map::json(&model, &map, cached)),
+            };
+            write_out(None, &mut |w| w.write_all(text.as_bytes()))
+        }
+        Command::Run(args) => run::execute(args, globals),
+        Command::Export {
+            scenario,
+            format,
+            output,
+            top_event,
+        } => export::execute(&scenario, format, &output, top_event.as_deref(), globals),
+        Command::Forward(args) => forward::execute(args, globals),
+    }
+}
+
+/// The index of the Top Event `--top-event` names.
+fn top_event_index(model: &Model, name: &str) -> Result<usize, ExitError> {
+    model.top_event_index(name).ok_or_else(|| {
+        let names: Vec<String> = model
+            .top_events
+            .iter()
+            .map(|t| format!("`{}`", t.name))
+            .collect();
+        ExitError::Input(format!(
+            "--top-event: the scenario has no Top Event named `{name}` (valid: {})",
+            names.join(", ")
+        ))
+    })
+}
+
+/// The chain of a model on its map.
+fn chain_of<'a>(model: &'a Model, map: &'a Map) -> Result<Chain<'a>, ExitError> {
+    Chain::new(map, &model.transitions, &model.top_events)
+        .map_err(|e| ExitError::Failure(e.to_string()))
+}

@@ -1,0 +1,138 @@
+//! Files of the explorer: saving the scenario (atomically, asking before it overwrites a file
+//! changed on disk or another one), opening another, exporting the tree.
+
+use std::path::{Path, PathBuf};
+
+use super::{App, EditorState, Pending, Popup, PromptFor, default_axes};
+use crate::tui::editor::{self, ScenarioDocument};
+use crate::tui::tree::TreeView;
+
+impl App {
+    pub(super) fn save(&mut self) {
+        match self.document.path.clone() {
+            None => self.prompt("Save the scenario as", "scenario.toml", PromptFor::SaveAs),
+            Some(path) => self.save_to(path),
+        }
+    }
+
+    pub(super) fn save_to(&mut self, path: PathBuf) {
+        let same_file = self.document.path.as_deref() == Some(path.as_path());
+        let changed = if same_file {
+            self.document.changed_on_disk()
+        } else {
+            path.exists()
+        };
+        if changed {
+            let why = if same_file {
+                "changed on disk since it was opened"
+            } else {
+                "already exists"
+            };
+            self.popup = Some(Popup::Confirm {
+                message: format!("{} {why}. Overwrite it? (y/n)", path.display()),
+                then: Pending::Overwrite(path),
+            });
+            return;
+        }
+        self.write(&path);
+    }
+
+    pub(super) fn write(&mut self, path: &Path) {
+        match self.document.save_to(path) {
+            Ok(()) => self.status = format!("saved {}", path.display()),
+            Err(e) => {
+                self.popup = Some(Popup::Message {
+                    title: "Save failed".into(),
+                    text: format!(
+                        "cannot write {}: {e}; the scenario is unchanged on disk",
+                        path.display()
+                    ),
+                });
+            }
+        }
+    }
+
+    pub(super) fn open_now(&mut self, path: &Path) {
+        match ScenarioDocument::open(path) {
+            Ok((document, model)) => {
+                self.cancel_jobs(None);
+                self.document = document;
+                self.map = None;
+                self.map_identity = None;
+                self.analysis = None;
+                self.analysis_key = None;
+                self.previous_curve = None;
+                self.tree = TreeView::default();
+                self.editor = EditorState::default();
+                self.grid = default_axes(&model);
+                self.fields = editor::fields(&self.document.doc, &model);
+                self.set_model(model);
+                self.status = format!("opened {}", path.display());
+                self.start_map(false);
+            }
+            Err(e) => {
+                self.popup = Some(Popup::Message {
+                    title: "Cannot open the scenario".into(),
+                    text: e.to_string(),
+                });
+            }
+        }
+    }
+
+    pub(super) fn export(&mut self, path: &Path) {
+        let (Some(analysis), Some(map)) = (self.analysis.clone(), self.map.clone()) else {
+            self.status = "no tree to export yet".into();
+            return;
+        };
+        let chain = match ccmt_engine::markov::Chain::new(
+            &map,
+            &self.model.transitions,
+            &self.model.top_events,
+        ) {
+            Ok(c) => c,
+            Err(e) => {
+                self.status = e.to_string();
+                return;
+            }
+        };
+        let ctx = ccmt_engine::report::RunContext {
+            model: &self.model,
+            chain: &chain,
+            tree: &analysis.tree,
+            top: 0,
+            tree_nodes: 0,
+        };
+        let Some(format) = ccmt_engine::report::RunFormat::from_extension(path) else {
+            self.popup = Some(Popup::Message {
+                title: "Export".into(),
+                text: format!(
+                    "`{}`: give a file ending in .json, .csv, .dot or .txt",
+                    path.display()
+                ),
+            });
+            return;
+        };
+        match ccmt_engine::fsutil::write_atomic_with(path, |w| {
+            ccmt_engine::report::write_run(&ctx, format, w)
+        }) {
+            Ok(()) => {
+                let stale = if self.analysis_is_current() {
+                    ""
+                } else {
+                    " (stale results)"
+                };
+                self.status = format!(
+                    "exported {} nodes to {}{stale}",
+                    analysis.tree.nodes.len(),
+                    path.display()
+                );
+            }
+            Err(e) => {
+                self.popup = Some(Popup::Message {
+                    title: "Export failed".into(),
+                    text: format!("cannot write {}: {e}", path.display()),
+                });
+            }
+        }
+    }
+}

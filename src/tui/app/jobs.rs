@@ -1,0 +1,223 @@
+//! The explorer's background work: map builds and analyses on their own threads, their
+//! results taken only from the latest job of each kind, and what is current: a map is current
+//! when it was built for the model's identity, an analysis when it was computed for the model's
+//! key.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use super::{App, AppEvent, Popup, curve};
+use ccmt_engine::bpa::BpaParams;
+use ccmt_engine::components::StepMatrix;
+use ccmt_engine::jobs::{self, Analysis, AnalysisError, Job, JobKind};
+use ccmt_engine::map::{Map, MapError, MapIdentity};
+use ccmt_engine::model::Model;
+
+/// Everything an analysis depends on: the map's identity, the component matrices, the BPA's
+/// settings and the chart's horizon. Equal keys give equal analyses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisKey {
+    pub map: MapIdentity,
+    pub matrices: Vec<StepMatrix>,
+    pub params: BpaParams,
+    pub horizon: usize,
+}
+
+impl AnalysisKey {
+    pub fn of(model: &Model, identity: &MapIdentity) -> Self {
+        Self {
+            map: identity.clone(),
+            matrices: model.components.iter().map(|c| c.matrix.clone()).collect(),
+            params: params_of(model),
+            horizon: model.analysis.horizon,
+        }
+    }
+}
+
+/// The BPA settings of a model.
+fn params_of(model: &Model) -> BpaParams {
+    let a = model.analysis;
+    BpaParams {
+        event: 0,
+        depth: a.depth,
+        truncation: a.truncation,
+        node_cap: a.node_cap,
+    }
+}
+
+impl App {
+    /// The BPA settings of the current model.
+    pub fn params(&self) -> BpaParams {
+        params_of(&self.model)
+    }
+
+    pub fn map_is_current(&self) -> bool {
+        self.map.is_some() && self.map_identity.as_ref() == Some(&self.model_identity)
+    }
+
+    pub fn analysis_is_current(&self) -> bool {
+        self.analysis.is_some() && self.analysis_key.as_ref() == Some(&self.model_key)
+    }
+
+    pub fn busy(&self) -> bool {
+        self.jobs.iter().any(|j| !j.is_finished())
+    }
+
+    pub(super) fn cancel_jobs(&mut self, kind: Option<JobKind>) {
+        for job in &self.jobs {
+            if kind.is_none_or(|k| job.kind == k) {
+                job.cancel();
+            }
+        }
+    }
+
+    /// Starts a map build (resuming from the current map when `resume`).
+    pub fn start_map(&mut self, resume: bool) {
+        self.cancel_jobs(None);
+        let model = Arc::clone(&self.model);
+        let identity = self.model_identity.clone();
+        let previous = if resume {
+            self.map.as_deref().cloned()
+        } else {
+            None
+        };
+        if resume {
+            self.counters.map_resumes += 1;
+        } else {
+            self.counters.map_builds += 1;
+        }
+        let tx = self.tx.clone();
+        let cache = self.cache.clone();
+        let job = Job::spawn(JobKind::Map, move |id, control| {
+            let result =
+                jobs::load_or_build_map(&model, &identity, previous, control, cache.as_deref());
+            let _ = tx.send(AppEvent::MapDone {
+                job: id,
+                identity,
+                result,
+            });
+        });
+        self.latest_map_job = job.id;
+        self.jobs.push(job);
+        self.status = if resume {
+            "extending the map to the newly reachable configurations…".into()
+        } else {
+            "building the map…".into()
+        };
+    }
+
+    /// Starts the BPA and forward evolution on the current map.
+    pub fn start_analysis(&mut self) {
+        let Some(map) = self.map.clone() else {
+            self.status = "no map yet: press m to build it".into();
+            return;
+        };
+        if !self.map_is_current() {
+            self.status = "the map is stale: press m to rebuild it first".into();
+            return;
+        }
+        self.cancel_jobs(Some(JobKind::Analysis));
+        self.counters.analyses += 1;
+        let model = Arc::clone(&self.model);
+        let params = self.params();
+        let key = self.model_key.clone();
+        let tx = self.tx.clone();
+        let job = Job::spawn(JobKind::Analysis, move |id, control| {
+            let horizon = model.analysis.horizon;
+            let result = jobs::analyse(&model, &map, params, horizon, control);
+            let _ = tx.send(AppEvent::AnalysisDone {
+                job: id,
+                key,
+                result,
+            });
+        });
+        self.latest_analysis_job = job.id;
+        self.jobs.push(job);
+    }
+
+    pub(super) fn on_map_done(
+        &mut self,
+        job: u64,
+        identity: MapIdentity,
+        result: Result<Map, MapError>,
+    ) {
+        if job != self.latest_map_job {
+            return;
+        }
+        match result {
+            Ok(map) => {
+                self.status = format!(
+                    "map: {} cells, {} transitions, {} samples in {:.2} s",
+                    map.stats.cells_mapped,
+                    map.stats.transitions,
+                    map.stats.samples,
+                    map.stats.seconds
+                );
+                self.map = Some(Arc::new(map));
+                self.map_identity = Some(identity);
+                if self.map_is_current() {
+                    self.start_analysis();
+                }
+            }
+            Err(MapError::Cancelled) => self.status = "map build cancelled".into(),
+            Err(e) => {
+                self.status = "the map build failed".into();
+                self.popup = Some(Popup::Message {
+                    title: "Map build failed".into(),
+                    text: e.to_string(),
+                });
+            }
+        }
+    }
+
+    pub(super) fn on_analysis_done(
+        &mut self,
+        job: u64,
+        key: AnalysisKey,
+        result: Result<Analysis, AnalysisError>,
+    ) {
+        if job != self.latest_analysis_job {
+            return;
+        }
+        match result {
+            Ok(analysis) => {
+                if let Some(old) = &self.analysis {
+                    self.previous_curve = Some(curve(old));
+                }
+                let n = analysis.tree.nodes.len();
+                let analysis = Arc::new(analysis);
+                if let Some(map) = &self.map {
+                    self.tree.reset(&analysis.tree, map);
+                }
+                self.status = match &analysis.tree.stop {
+                    None => format!(
+                        "BPA: {n} sequences, coverage {:.4}%",
+                        100.0 * analysis.tree.coverage.fraction()
+                    ),
+                    Some(stop) => format!("BPA: {n} sequences; {stop}"),
+                };
+                self.analysis = Some(analysis);
+                self.analysis_key = Some(key);
+            }
+            Err(AnalysisError::Cancelled) => self.status = "analysis cancelled".into(),
+            Err(e) => {
+                self.popup = Some(Popup::Message {
+                    title: "Analysis failed".into(),
+                    text: e.to_string(),
+                });
+            }
+        }
+    }
+
+    /// Cancels every job and waits for them, at most `limit` in all.
+    pub fn shutdown(&mut self, limit: Duration) -> bool {
+        self.cancel_jobs(None);
+        let until = std::time::Instant::now() + limit;
+        let mut all = true;
+        for job in &mut self.jobs {
+            let left = until.saturating_duration_since(std::time::Instant::now());
+            all &= job.join_within(left);
+        }
+        all
+    }
+}
