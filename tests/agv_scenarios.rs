@@ -48,13 +48,23 @@ fn check_structure(report: &Value, depth: u64, truncation: f64) {
     assert_eq!(report["map"]["numerical_failures"].as_u64(), Some(0));
     let sequences = report["sequences"].as_array().expect("sequences");
     assert!(!sequences.is_empty(), "no sequence into the collision");
+    assert_eq!(report["rank"], "weight");
+    let exact = report["coverage"]["exact"].as_f64().expect("P(TE by T)");
     let mut last = f64::INFINITY;
     for s in sequences {
         let p = s["path_probability"].as_f64().expect("path probability");
         assert!(p > 0.0 && p <= 1.0, "path probability {p}");
         assert!(p >= truncation, "a kept sequence below the truncation: {p}");
-        assert!(p <= last * (1.0 + 1e-12), "sequences are not ranked");
-        last = p;
+        let w = s["weight"].as_f64().expect("weight");
+        assert!(
+            w >= 0.0 && w <= exact * (1.0 + 1e-12),
+            "weight {w} of {exact}"
+        );
+        assert!(
+            w <= last * (1.0 + 1e-12),
+            "sequences are not ranked by weight"
+        );
+        last = w;
         let steps = s["steps"].as_array().expect("steps");
         assert!(!steps.is_empty() && steps.len() as u64 <= depth);
         let mut product = 1.0;
@@ -62,6 +72,24 @@ fn check_structure(report: &Value, depth: u64, truncation: f64) {
             let q = step["step_probability"].as_f64().expect("step probability");
             assert!(q > 0.0 && q <= 1.0, "step probability {q}");
             product *= q;
+            // q = h × g, from the figures the report gives.
+            let g = |v: &Value| {
+                v["g"]["points"].as_f64().expect("points") / v["g"]["of"].as_f64().expect("of")
+            };
+            let from_parts = if k + 1 == steps.len() {
+                step["top_event_entries"]
+                    .as_array()
+                    .expect("the last step lists its entries into the event")
+                    .iter()
+                    .map(|e| e["h"].as_f64().expect("h") * g(e))
+                    .sum::<f64>()
+            } else {
+                step["h"].as_f64().expect("h") * g(step)
+            };
+            assert!(
+                (from_parts - q).abs() <= 1e-12 * q,
+                "step {k}: q = {q} but h × g = {from_parts}"
+            );
             let cell = step["cell"].as_array().expect("cell vector");
             assert_eq!(
                 cell.len(),

@@ -75,13 +75,27 @@ fn check_run_schema(v: &Value, variables: &[&str], components: &[&str]) {
     let kept = v["coverage"]["kept"].as_f64().unwrap();
     let exact = v["coverage"]["exact"].as_f64().unwrap();
     assert!(kept <= exact * (1.0 + 1e-12), "kept {kept} > exact {exact}");
+    for key in [
+        "with_component_events",
+        "kept_with_component_events",
+        "after_component_events",
+    ] {
+        assert!(
+            v["coverage"][key].as_f64().unwrap() <= exact * (1.0 + 1e-12),
+            "{key}"
+        );
+    }
+    assert!(v["coverage"]["conditional_sum"]["kept"].is_number());
+    assert!(v["mission_steps"].as_u64().unwrap() >= 1);
     let sequences = v["sequences"].as_array().unwrap();
     let mut last = f64::INFINITY;
     for (i, s) in sequences.iter().enumerate() {
         assert_eq!(s["rank"].as_u64().unwrap(), i as u64 + 1);
         let p = s["path_probability"].as_f64().unwrap();
-        assert!(p > 0.0 && p <= 1.0 && p <= last, "ranked by probability");
-        last = p;
+        assert!(p > 0.0 && p <= 1.0, "path probability {p}");
+        let w = s["weight"].as_f64().unwrap();
+        assert!(w <= last, "ranked by weight");
+        last = w;
         let steps = s["steps"].as_array().unwrap();
         assert!(!steps.is_empty());
         let product: f64 = steps
@@ -167,7 +181,69 @@ fn run_json_follows_the_schema_and_the_hand_computed_numbers() {
         s["path_probability"].as_f64().unwrap(),
         0.5 * 1e-3 * 1.0
     ));
-    assert_eq!(s["events"], serde_json::json!(["Degraded at step 1"]));
+    assert_eq!(
+        s["events"],
+        serde_json::json!([
+            "Degraded at t = 1 s (between steps 1 and 2); step 2 is simulated with it"
+        ])
+    );
+    assert_eq!(
+        s["component_events"],
+        serde_json::json!([{"component": "governor", "from": "Nominal", "to": "Degraded", "k": 1, "t": 1.0}])
+    );
+}
+
+/// The weight of a sequence from the initial state, worked out by hand (semantics §8): under
+/// the nominal governor the cart moves half a cell a step with g = 1/2 and 1/2, so from cell 1
+/// it is in cell 1 + Binomial(t, 1/2) at step t while the governor stays Nominal (probability
+/// (1 − 1.1e-3)^t). [7, 8) Nominal enters the end of the track with 1/2, so its weight over
+/// the default mission of 90 steps is 1/2 × Σ_{t<90} 0.9989^t C(t, 7) 2^−t.
+#[test]
+fn a_weight_matches_the_hand_computed_sum() {
+    let v = run_json(&["run", DRIFT, "--format", "json"]);
+    assert_eq!(v["mission_steps"], 90);
+    let s = v["sequences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| {
+            s["steps"].as_array().unwrap().len() == 1
+                && s["steps"][0]["cell"] == serde_json::json!([8, 1])
+        })
+        .unwrap();
+    let mut expected = 0.0;
+    for t in 0..90u32 {
+        let choose: f64 = (0..7)
+            .map(|i| f64::from(t - i.min(t)) / f64::from(i + 1))
+            .product();
+        let choose = if t < 7 { 0.0 } else { choose };
+        expected += 0.5 * (1.0 - 1.1e-3f64).powi(t as i32) * choose * 0.5f64.powi(t as i32);
+    }
+    let weight = s["weight"].as_f64().unwrap();
+    assert!(
+        (weight - expected).abs() <= 1e-12 * expected,
+        "{weight} vs {expected}"
+    );
+    // And a shorter mission: 10 steps.
+    let short = run_json(&["run", DRIFT, "--format", "json", "--mission-time", "10 s"]);
+    assert_eq!(short["mission_steps"], 10);
+    let s = short["sequences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| {
+            s["steps"].as_array().unwrap().len() == 1
+                && s["steps"][0]["cell"] == serde_json::json!([8, 1])
+        })
+        .unwrap();
+    // t = 7, 8, 9: C(7,7)/2^7, C(8,7)/2^8, C(9,7)/2^9.
+    let h = 1.0 - 1.1e-3f64;
+    let expected = 0.5 * (h.powi(7) / 128.0 + h.powi(8) * 8.0 / 256.0 + h.powi(9) * 36.0 / 512.0);
+    let weight = s["weight"].as_f64().unwrap();
+    assert!(
+        (weight - expected).abs() <= 1e-12 * expected,
+        "{weight} vs {expected}"
+    );
 }
 
 #[test]
@@ -190,8 +266,15 @@ fn truncation_and_depth_on_the_command_line_shrink_the_tree() {
         assert!(s["path_probability"].as_f64().unwrap() >= 1e-3);
         assert!(s["steps"].as_array().unwrap().len() <= 2);
     }
-    let f = cut["coverage"]["kept"].as_f64().unwrap() / cut["coverage"]["exact"].as_f64().unwrap();
+    let given = &cut["coverage"]["conditional_sum"];
+    let f = given["kept"].as_f64().unwrap() / given["exact"].as_f64().unwrap();
     assert!(f < 1.0, "a truncation throws something away here");
+    let c = &cut["coverage"];
+    assert!(
+        c["kept_with_component_events"].as_f64().unwrap()
+            < c["with_component_events"].as_f64().unwrap(),
+        "fault sequences are pruned here: {c}"
+    );
 }
 
 #[test]
@@ -207,7 +290,7 @@ fn text_csv_and_dot_render_the_same_sequences() {
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(
         lines[0],
-        "rank,path_probability,steps,start_cell,cells,step_probabilities,events"
+        "rank,path_probability,steps,start_cell,cells,step_probabilities,events,weight"
     );
     assert_eq!(lines.len(), n + 1);
     let out = ccmt()
@@ -226,8 +309,8 @@ fn text_csv_and_dot_render_the_same_sequences() {
         .unwrap();
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("End of track (Top Event)"));
-    assert!(text.contains("Ranked sequences (3 of"), "{text}");
-    assert!(text.contains("[8 1]  P=0.5  path=0.5"), "{text}");
+    assert!(text.contains("Ranked sequences, by weight (3 of"), "{text}");
+    assert!(text.contains("[8 1]  P=0.5  path=0.5  weight="), "{text}");
 }
 
 #[test]

@@ -336,6 +336,17 @@ impl Tree {
     /// sequence's states from its start cell on, so the ranking depends only on the tree's
     /// content, not on the order the search built it in.
     pub fn ranked(&self) -> Vec<u32> {
+        self.ranked_with(None)
+    }
+
+    /// Node indices ranked by `key` (one figure per node, highest first, such as the weights),
+    /// ties broken as `ranked` orders them.
+    pub fn ranked_by(&self, key: &[f64]) -> Vec<u32> {
+        assert_eq!(key.len(), self.nodes.len(), "one key per node");
+        self.ranked_with(Some(key))
+    }
+
+    fn ranked_with(&self, key: Option<&[f64]>) -> Vec<u32> {
         let mut order: Vec<u32> = (0..self.nodes.len() as u32).collect();
         let states_from = |mut i: u32| {
             std::iter::from_fn(move || {
@@ -346,10 +357,12 @@ impl Tree {
                 })
             })
         };
+        let primary = |i: u32| key.map_or(0.0, |k| k[i as usize]);
         order.sort_by(|&a, &b| {
             let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
-            nb.path_probability
-                .total_cmp(&na.path_probability)
+            primary(b)
+                .total_cmp(&primary(a))
+                .then(nb.path_probability.total_cmp(&na.path_probability))
                 .then(na.depth.cmp(&nb.depth))
                 .then_with(|| states_from(a).cmp(states_from(b)))
         });

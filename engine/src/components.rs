@@ -117,6 +117,36 @@ impl StepMatrix {
     pub fn row(&self, from: usize) -> &[f64] {
         &self.p[from * self.n..(from + 1) * self.n]
     }
+
+    /// The matrix with the transition `from → to` made impossible: its probability moves onto
+    /// staying in `from`, so the row still sums to 1 (the PRA convention for "event
+    /// impossible").
+    pub fn without(&self, from: usize, to: usize) -> Self {
+        let mut m = self.clone();
+        let p = m.p[from * m.n + to];
+        m.p[from * m.n + to] = 0.0;
+        m.p[from * m.n + from] += p;
+        m
+    }
+
+    /// The matrix with the transition `from → to` certain: whenever the component is in
+    /// `from`, it is in `to` one step later.
+    pub fn certain(&self, from: usize, to: usize) -> Self {
+        let mut m = self.clone();
+        for j in 0..m.n {
+            m.p[from * m.n + j] = f64::from(u8::from(j == to));
+        }
+        m
+    }
+
+    /// Every transition between two different states with a probability above 0, in row
+    /// order.
+    pub fn changes(&self) -> Vec<(usize, usize)> {
+        (0..self.n)
+            .flat_map(|i| (0..self.n).map(move |j| (i, j)))
+            .filter(|&(i, j)| i != j && self.get(i, j) > 0.0)
+            .collect()
+    }
 }
 
 fn check_shape(rows: &[Vec<f64>], states: usize) -> Result<(), MatrixError> {
@@ -244,6 +274,35 @@ impl ConfigTransitions {
             .iter()
             .find(|s| s.config == to)
             .map_or(0.0, |s| s.probability)
+    }
+
+    /// Only the steps `keep(from, to)` accepts, with their probabilities unchanged: a
+    /// substochastic `h` whose missing mass is the probability of the steps left out (no
+    /// component change: `keep = from == to`).
+    pub fn filtered(&self, keep: impl Fn(ConfigId, ConfigId) -> bool) -> Self {
+        let configs = self.configs();
+        let mut forward_ptr = Vec::with_capacity(configs + 1);
+        let mut forward = Vec::new();
+        forward_ptr.push(0);
+        for from in 0..configs {
+            let n = ConfigId(from as u32);
+            forward.extend(self.successors(n).iter().filter(|s| keep(n, s.config)));
+            forward_ptr.push(forward.len());
+        }
+        let mut backward_ptr = Vec::with_capacity(configs + 1);
+        let mut backward = Vec::new();
+        backward_ptr.push(0);
+        for to in 0..configs {
+            let n = ConfigId(to as u32);
+            backward.extend(self.predecessors(n).iter().filter(|s| keep(s.config, n)));
+            backward_ptr.push(backward.len());
+        }
+        Self {
+            forward_ptr,
+            forward,
+            backward_ptr,
+            backward,
+        }
     }
 
     /// Same non-zero pattern: a map built for one is complete for the other.

@@ -12,6 +12,7 @@ use crate::bpa::{self, BpaParams, Tree};
 use crate::map::{BuildControl, Map, MapError, MapIdentity, MapOrigin, MapProgress, load_or_build};
 use crate::markov::{Chain, ChainError, ForwardStep};
 use crate::model::Model;
+use crate::weight::{self, WeightError, Weights};
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -223,11 +224,22 @@ pub enum AnalysisError {
     Chain(#[from] ChainError),
 }
 
+impl From<WeightError> for AnalysisError {
+    fn from(e: WeightError) -> Self {
+        match e {
+            WeightError::Cancelled => AnalysisError::Cancelled,
+            WeightError::Chain(e) => AnalysisError::Chain(e),
+        }
+    }
+}
+
 /// The results of an analysis on a map.
 #[derive(Debug, Clone)]
 pub struct Analysis {
     pub params: BpaParams,
     pub tree: Tree,
+    /// The tree's weights from the initial state over the model's mission time.
+    pub weights: Weights,
     /// Forward evolution from the initial distribution.
     pub forward: Vec<ForwardStep>,
     /// Per chain state: the probability of entering the Top Event within `K` steps
@@ -235,7 +247,7 @@ pub struct Analysis {
     pub reach: Vec<f64>,
 }
 
-/// Runs the BPA, forward evolution and first passage for one Top Event.
+/// Runs the BPA, the weights, forward evolution and first passage for one Top Event.
 pub fn analyse(
     model: &Model,
     map: &Map,
@@ -244,14 +256,22 @@ pub fn analyse(
     control: &JobControl,
 ) -> Result<Analysis, AnalysisError> {
     let chain = Chain::new(map, &model.transitions, &model.top_events)?;
-    control.set(0, 3, 0, "BPA");
+    control.set(0, 4, 0, "BPA");
     let tree = bpa::search(&chain, params, Some(&control.cancel));
     if control.is_cancelled() {
         return Err(AnalysisError::Cancelled);
     }
-    control.set(1, 3, 0, "forward evolution");
+    control.set(1, 4, 0, "weights");
+    let weights = weight::weigh(
+        &chain,
+        &tree,
+        &model.initial,
+        model.analysis.mission_steps,
+        Some(&control.cancel),
+    )?;
+    control.set(2, 4, 0, "forward evolution");
     let forward = chain.forward(&model.initial, forward_steps);
-    control.set(2, 3, 0, "first passage");
+    control.set(3, 4, 0, "first passage");
     let passage = chain.first_passage(params.event, params.depth);
     let mut reach = vec![0.0; chain.state_count()];
     for f in &passage {
@@ -259,10 +279,11 @@ pub fn analyse(
             *r += p;
         }
     }
-    control.set(3, 3, 0, "done");
+    control.set(4, 4, 0, "done");
     Ok(Analysis {
         params,
         tree,
+        weights,
         forward,
         reach,
     })

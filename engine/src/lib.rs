@@ -8,13 +8,15 @@
 //! the terminal explorer on top of these calls. "semantics §N" in comments refers to section N
 //! of `docs/semantics.md`, which states what is computed, term by term.
 //!
-//! Layers, each importing only those above it in this list: `space`, `random`, `fsutil`;
+//! Layers, each importing only those above it in this list: `format`, `space`, `random`,
+//! `fsutil`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `report`, `export`, `synthetic`; `jobs`.
+//! scenario); `markov`; `bpa`, `montecarlo`; `weight`; `report`, `export`, `synthetic`; `jobs`.
 
 pub mod bpa;
 pub mod components;
 pub mod export;
+pub mod format;
 pub mod fsutil;
 pub mod jobs;
 pub mod map;
@@ -28,3 +30,4 @@ pub mod space;
 pub mod synthetic;
 pub mod system;
 pub mod topevent;
+pub mod weight;

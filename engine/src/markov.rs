@@ -5,7 +5,7 @@
 //! A chain state is a region of the map's table under a configuration:
 //! `state = config · regions + region_index`.
 
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 use crate::components::ConfigTransitions;
 use rayon::prelude::*;
@@ -48,7 +48,9 @@ pub struct Chain<'a> {
     /// Bit `t` set: the state is in Top Event `t`.
     events: Vec<u32>,
     inv_samples: f64,
-    reverse: OnceLock<Vec<Sell>>,
+    /// Shared with the chains `with_transitions` derives: it depends on the map and the Top
+    /// Events, not on `h`.
+    reverse: Arc<OnceLock<Vec<Sell>>>,
 }
 
 /// Probabilities after one step of forward evolution.
@@ -125,7 +127,29 @@ impl<'a> Chain<'a> {
             class,
             events,
             inv_samples: 1.0 / f64::from(map.samples_per_cell()),
-            reverse: OnceLock::new(),
+            reverse: Arc::new(OnceLock::new()),
+        };
+        chain.check_closed()?;
+        Ok(chain)
+    }
+
+    /// The same map and Top Events under other component transitions (a failure made
+    /// impossible or certain, sampled failure data, only the steps without a component
+    /// change): no simulation, and the predecessor lists are shared. Refused when the new
+    /// transitions reach a cell the map never simulated.
+    pub fn with_transitions<'b>(
+        &'b self,
+        transitions: &'b ConfigTransitions,
+    ) -> Result<Chain<'b>, ChainError> {
+        let chain = Chain {
+            map: self.map,
+            transitions,
+            top_events: self.top_events,
+            regions: self.regions,
+            class: self.class.clone(),
+            events: self.events.clone(),
+            inv_samples: self.inv_samples,
+            reverse: Arc::clone(&self.reverse),
         };
         chain.check_closed()?;
         Ok(chain)
@@ -338,34 +362,53 @@ impl<'a> Chain<'a> {
     /// state, the probability of entering the event for the first time at exactly step `d`
     /// (`d = 1 ..= depth`). Zero outside live states.
     pub fn first_passage(&self, event: usize, depth: usize) -> Vec<Vec<f64>> {
-        let n = self.state_count();
-        let mut v: Vec<f64> = (0..n)
-            .map(|s| f64::from(u8::from(self.in_top_event(s, event))))
-            .collect();
+        let mut v = self.indicator(event);
         let mut out = Vec::with_capacity(depth);
         for _ in 0..depth {
-            let mut f = vec![0.0; n];
-            f.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
-                for (k, slot) in out.iter_mut().enumerate() {
-                    let s = c * CHUNK + k;
-                    if self.class[s] != StateClass::Live {
-                        continue;
-                    }
-                    let (region, config) = self.split(s);
-                    let successors = self.transitions.successors(config);
-                    let mut sum = 0.0;
-                    for (t, count) in self.map.row(region, config).entries() {
-                        for step in successors {
-                            sum += self.q(count, step.probability) * v[self.state(t, step.config)];
-                        }
-                    }
-                    *slot = sum;
-                }
-            });
+            let f = self.backward_product(&v, |_, _| true);
             v.clone_from(&f);
             out.push(f);
         }
         out
+    }
+
+    /// 1 on the states of Top Event `event`, 0 elsewhere.
+    pub fn indicator(&self, event: usize) -> Vec<f64> {
+        (0..self.state_count())
+            .map(|s| f64::from(u8::from(self.in_top_event(s, event))))
+            .collect()
+    }
+
+    /// One backward product over the steps `include(from, to)` accepts: for every live state
+    /// `s`, `Σ q(t | s) v(t)` over the successors `t` reached by an accepted configuration step;
+    /// 0 outside live states. With every step accepted it is `Q v` restricted to live states.
+    pub fn backward_product(
+        &self,
+        v: &[f64],
+        include: impl Fn(ConfigId, ConfigId) -> bool + Sync,
+    ) -> Vec<f64> {
+        let n = self.state_count();
+        let mut f = vec![0.0; n];
+        f.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            for (k, slot) in out.iter_mut().enumerate() {
+                let s = c * CHUNK + k;
+                if self.class[s] != StateClass::Live {
+                    continue;
+                }
+                let (region, config) = self.split(s);
+                let successors = self.transitions.successors(config);
+                let mut sum = 0.0;
+                for (t, count) in self.map.row(region, config).entries() {
+                    for step in successors {
+                        if include(config, step.config) {
+                            sum += self.q(count, step.probability) * v[self.state(t, step.config)];
+                        }
+                    }
+                }
+                *slot = sum;
+            }
+        });
+        f
     }
 
     /// Per source configuration, the transposed rows of its live states (the predecessors of

@@ -92,6 +92,26 @@ pub struct RunArgs {
     /// Tree nodes to draw in text output; 0 draws all.
     #[arg(long, value_name = "N", default_value_t = 200)]
     pub tree_nodes: usize,
+    /// Mission time of the weights: whole steps (90) or a time with its unit ("60 s")
+    /// (overrides analysis.mission_time).
+    #[arg(long, value_name = "T")]
+    pub mission_time: Option<String>,
+    /// Rank the sequences by weight (from the initial state, within the mission time) or by
+    /// path probability (given a start in the first cell).
+    #[arg(long, value_enum, default_value_t = RankBy::Weight)]
+    pub rank: RankBy,
+    /// List only sequences with a component change between their cells.
+    #[arg(long)]
+    pub with_events: bool,
+    /// List only sequences whose first cell has this component state (repeatable).
+    #[arg(long, value_name = "NAME=STATE")]
+    pub start_config: Vec<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RankBy {
+    Weight,
+    Path,
 }
 
 /// The arguments of `ccmt forward`.

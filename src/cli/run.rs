@@ -1,24 +1,33 @@
-//! `ccmt run`: the map, the BPA from the Top Event, and the report of the ranked sequences and
-//! the tree as text, JSON, CSV or DOT.
+//! `ccmt run`: the map, the BPA from the Top Event, the weights of its sequences from the
+//! initial state, and the report of the ranked sequences and the tree as text, JSON, CSV or
+//! DOT.
 
 use ccmt_engine::bpa::{self, BpaParams};
-use ccmt_engine::model::{self, Model, check_depth, check_truncation};
-use ccmt_engine::report::{self, RunContext};
+use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation};
+use ccmt_engine::report::{self, Rank, RunContext, SequenceFilter};
+use ccmt_engine::weight::{self, WeightError};
 
 use super::output::write_out;
-use super::{AnalysisArgs, Globals, RunArgs, RunFormat, chain_of, maps, top_event_index};
+use super::{AnalysisArgs, Globals, RankBy, RunArgs, RunFormat, chain_of, maps, top_event_index};
 use crate::exit::ExitError;
 use crate::interrupt::{INTERRUPTED, interrupted};
 
 pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     let model = model::load(&args.scenario)?;
     let params = bpa_params(&model, &args.analysis)?;
+    let mission = mission_steps(&model, args.mission_time.as_deref())?;
+    let filter = sequence_filter(&model, args.with_events, &args.start_config)?;
     let (map, _) = maps::map_for(&model, globals)?;
     let chain = chain_of(&model, &map)?;
     let tree = bpa::search(&chain, params, Some(&INTERRUPTED));
     if interrupted() {
         return Err(ExitError::Interrupted);
     }
+    let weights = weight::weigh(&chain, &tree, &model.initial, mission, Some(&INTERRUPTED))
+        .map_err(|e| match e {
+            WeightError::Cancelled => ExitError::Interrupted,
+            e => ExitError::Failure(e.to_string()),
+        })?;
     let top = args.top.unwrap_or(if args.format == RunFormat::Text {
         25
     } else {
@@ -28,6 +37,12 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
         model: &model,
         chain: &chain,
         tree: &tree,
+        weights: &weights,
+        rank: match args.rank {
+            RankBy::Weight => Rank::Weight,
+            RankBy::Path => Rank::Path,
+        },
+        filter: &filter,
         top,
         tree_nodes: args.tree_nodes,
     };
@@ -77,4 +92,60 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, ExitError
         truncation,
         node_cap,
     })
+}
+
+/// The mission time in steps: `--mission-time`, else the scenario's.
+fn mission_steps(model: &Model, given: Option<&str>) -> Result<usize, ExitError> {
+    let Some(text) = given else {
+        return Ok(model.analysis.mission_steps);
+    };
+    let span = Span::parse(text).map_err(|e| ExitError::Input(format!("--mission-time: {e}")))?;
+    check_mission(span, model.dt, model.time_unit)
+        .map_err(|e| ExitError::Input(format!("--mission-time {e}")))
+}
+
+/// `--with-events` and `--start-config NAME=STATE`, checked against the scenario's components.
+fn sequence_filter(
+    model: &Model,
+    with_events: bool,
+    start_config: &[String],
+) -> Result<SequenceFilter, ExitError> {
+    let components = &model.space.components;
+    let names = |list: &mut dyn Iterator<Item = &String>| -> String {
+        list.map(|n| format!("`{n}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut filter = SequenceFilter {
+        with_events,
+        start_config: Vec::new(),
+    };
+    for given in start_config {
+        let Some((name, state)) = given.split_once('=') else {
+            return Err(ExitError::Input(format!(
+                "--start-config `{given}`: give NAME=STATE, e.g. {}",
+                components
+                    .first()
+                    .map_or("brake=Normal".to_string(), |c| format!(
+                        "{}={}",
+                        c.name, c.values[0]
+                    ))
+            )));
+        };
+        let (name, state) = (name.trim(), state.trim());
+        let Some(m) = components.iter().position(|c| c.name == name) else {
+            return Err(ExitError::Input(format!(
+                "--start-config: the scenario has no component named `{name}` (valid: {})",
+                names(&mut components.iter().map(|c| &c.name))
+            )));
+        };
+        let Some(s) = components[m].index_of(state) else {
+            return Err(ExitError::Input(format!(
+                "--start-config: component `{name}` has no state `{state}` (valid: {})",
+                names(&mut components[m].values.iter())
+            )));
+        };
+        filter.start_config.push((m, s));
+    }
+    Ok(filter)
 }

@@ -3,6 +3,8 @@
 //! without a scenario file.
 #![allow(dead_code)]
 
+pub mod random;
+
 use ccmt_engine::components::{ConfigTransitions, StepMatrix};
 use ccmt_engine::map::{BuildControl, Extent, Map, MapRequest, Quadrature, build_map};
 use ccmt_engine::space::{Cell, CellSpace, ConfigId, Discrete, RegionId, Variable};

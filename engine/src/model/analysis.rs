@@ -1,6 +1,8 @@
 //! The `[analysis]` table: search depth, truncation, node cap and the chart's horizon.
 
 use super::Analysis;
+use super::time::{Span, TimeUnit};
+use crate::scenario::de::SpanText;
 use crate::scenario::doc::AnalysisDoc;
 use crate::scenario::source::{KeyPath, Problem};
 
@@ -35,7 +37,29 @@ pub fn check_truncation(eps: f64) -> Result<f64, String> {
     }
 }
 
-pub(super) fn analysis(doc: &AnalysisDoc) -> Result<Analysis, Problem> {
+/// The mission time in whole steps of `dt` seconds, checked: from 1 to `MAX_HORIZON` steps.
+/// `unit` names the scenario's unit in the message. The message follows the value's name.
+pub fn check_mission(span: Span, dt: f64, unit: TimeUnit) -> Result<usize, String> {
+    let steps = span.steps(dt);
+    if (1..=MAX_HORIZON as u64).contains(&steps) {
+        return Ok(steps as usize);
+    }
+    let shown = match span {
+        Span::Steps(n) => format!("{n} steps"),
+        Span::Time(t) => format!(
+            "{} {} ({steps} steps)",
+            crate::format::fmt_time(t / unit.seconds()),
+            unit.symbol()
+        ),
+    };
+    Err(format!(
+        "{shown} is not valid; the mission time is from 1 to {MAX_HORIZON} steps of {} {}",
+        crate::format::fmt_number(dt / unit.seconds()),
+        unit.symbol()
+    ))
+}
+
+pub(super) fn analysis(doc: &AnalysisDoc, dt: f64, unit: TimeUnit) -> Result<Analysis, Problem> {
     let key = KeyPath::root().key("analysis");
     let depth =
         check_depth(doc.depth).map_err(|e| Problem::new(key.key("depth"), format!("depth {e}")))?;
@@ -57,10 +81,25 @@ pub(super) fn analysis(doc: &AnalysisDoc) -> Result<Analysis, Problem> {
             ),
         ));
     }
+    let mission_steps = match &doc.mission_time {
+        None => horizon as usize,
+        Some(given) => {
+            let k = key.key("mission_time");
+            let span = match given {
+                SpanText::Steps(n) => Span::Steps(u64::try_from(*n).unwrap_or(0)),
+                SpanText::Text(text) => {
+                    Span::parse(text).map_err(|e| Problem::new(k.clone(), e))?
+                }
+            };
+            check_mission(span, dt, unit)
+                .map_err(|e| Problem::new(k, format!("mission_time {e}")))?
+        }
+    };
     Ok(Analysis {
         depth,
         truncation: eps,
         node_cap: cap as u64,
         horizon: horizon as usize,
+        mission_steps,
     })
 }

@@ -16,10 +16,12 @@ mod variables;
 use std::path::Path;
 use std::sync::Arc;
 
-pub use analysis::{DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_truncation};
+pub use analysis::{
+    DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission, check_truncation,
+};
 pub use memory::{MemoryEstimate, estimate_memory, human_bytes, physical_memory};
 pub use quadrature::MAX_SAMPLES_PER_CELL;
-pub use time::TimeUnit;
+pub use time::{Span, TimeUnit};
 
 use crate::components::{ConfigTransitions, StepMatrix};
 use crate::map::{Extent, MapIdentity, MapRequest, Quadrature};
@@ -62,6 +64,9 @@ pub struct Analysis {
     pub node_cap: u64,
     /// Steps of forward evolution the explorer's chart shows.
     pub horizon: usize,
+    /// The mission time `T` of the weights, in steps: a sequence's weight is the probability
+    /// of entering the Top Event through it within `T` steps of the start.
+    pub mission_steps: usize,
 }
 
 /// Everything an analysis needs, checked.
@@ -147,7 +152,7 @@ impl Model {
         }
         let initial = initial::initial(&doc.initial.0, &space, system.as_ref())?;
         let top_events = top_event::top_events(&doc.top_event.0, &space)?;
-        let analysis = analysis::analysis(&doc.analysis)?;
+        let analysis = analysis::analysis(&doc.analysis, dt, time_unit)?;
         let matrices: Vec<StepMatrix> = components.iter().map(|c| c.matrix.clone()).collect();
         let transitions = ConfigTransitions::new(&space, &matrices);
         Ok(Self {

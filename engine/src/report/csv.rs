@@ -1,10 +1,11 @@
-//! CSV of a BPA run: one row per ranked sequence.
+//! CSV of a BPA run: one row per ranked sequence. Columns added later come last, so that a
+//! script reading by position keeps working.
 
 use std::io::Write;
 
 use super::{RunContext, for_each_ranked};
 
-pub const HEADER: [&str; 7] = [
+pub const HEADER: [&str; 8] = [
     "rank",
     "path_probability",
     "steps",
@@ -12,12 +13,14 @@ pub const HEADER: [&str; 7] = [
     "cells",
     "step_probabilities",
     "events",
+    "weight",
 ];
 
 pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     let mut w = csv::Writer::from_writer(out);
     w.write_record(HEADER)?;
-    for_each_ranked(ctx.chain, ctx.tree, ctx.top, |s| {
+    let unit = ctx.time_unit();
+    for_each_ranked(ctx, |s| {
         let cells: Vec<&str> = s.steps.iter().map(|st| st.vector_text.as_str()).collect();
         let probabilities: Vec<String> = s
             .steps
@@ -31,7 +34,12 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
             cells.first().copied().unwrap_or_default().to_string(),
             format!("{} > {}", cells.join(" > "), ctx.event_name()),
             probabilities.join(";"),
-            s.events.join("; "),
+            s.events
+                .iter()
+                .map(|e| e.words(unit))
+                .collect::<Vec<_>>()
+                .join("; "),
+            format!("{:e}", s.weight),
         ])?;
         Ok(())
     })?;

@@ -1,5 +1,6 @@
 //! Graphviz DOT of the BPA tree: the Top Event at the top, each node a cell with its step and
-//! path probabilities, arrows in the direction of time (from a cell towards the event).
+//! path probabilities and its weight, arrows in the direction of time (from a cell towards the
+//! event).
 
 use std::io::Write;
 
@@ -25,10 +26,11 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
         let cell = ctx.chain.cell(n.state as usize);
         writeln!(
             out,
-            "  n{i} [label=\"{}\\nP={}\\npath={}\"];",
+            "  n{i} [label=\"{}\\nP={}\\npath={}\\nweight={}\"];",
             escape(&space.vector(cell).to_string()),
             fmt_probability(n.step_probability),
-            fmt_probability(n.path_probability)
+            fmt_probability(n.path_probability),
+            fmt_probability(ctx.weights.node[i])
         )?;
         let parent = if n.parent == ROOT {
             "top".to_string()

@@ -1,5 +1,6 @@
 //! JSON of a BPA run: the stable schema the README documents (scenario, depth, truncation,
-//! map figures, coverage, ranked sequences with decoded steps and events, and the tree).
+//! mission, map figures, coverage, ranked sequences with their weights, decoded steps with
+//! `q = h × g`, timed events, and the tree).
 //!
 //! The document is streamed: the header fields, then one sequence at a time, then the tree
 //! node by node without recursion, so a tree of millions of nodes never sits in memory twice.
@@ -8,13 +9,14 @@ use std::io::Write;
 
 use serde_json::{Map as JsonMap, Value, json};
 
-use super::{RunContext, SequenceView, StepView, children, for_each_ranked};
+use super::{RunContext, SequenceView, StepSplit, StepView, children, for_each_ranked};
 use crate::bpa::ROOT;
 
 /// Every field but the sequences and the tree.
 fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
     let tree = ctx.tree;
     let map = ctx.chain.map;
+    let w = &ctx.weights.coverage;
     let value = json!({
         "scenario": ctx.model.name,
         "system": ctx.model.system_kind,
@@ -33,16 +35,28 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
             "numerical_failures": map.stats.numerical_failures,
             "seconds": map.stats.seconds,
         },
+        "mission_steps": ctx.weights.mission_steps,
+        "mission_time": ctx.mission_time(),
+        "time_unit": ctx.time_unit(),
+        "dt": ctx.model.dt_in_unit(),
+        "rank": ctx.rank.name(),
         "coverage": {
-            "kept": tree.coverage.kept,
-            "exact": tree.coverage.exact,
-            "per_depth": tree.coverage.per_depth.iter().map(|d| json!({
-                "depth": d.depth, "nodes": d.nodes, "kept": d.kept, "exact": d.exact,
-            })).collect::<Vec<_>>(),
+            "kept": w.kept,
+            "exact": w.exact,
+            "with_component_events": w.with_component_events,
+            "kept_with_component_events": w.kept_with_component_events,
+            "after_component_events": w.after_component_events,
+            "conditional_sum": {
+                "kept": tree.coverage.kept,
+                "exact": tree.coverage.exact,
+                "per_depth": tree.coverage.per_depth.iter().map(|d| json!({
+                    "depth": d.depth, "nodes": d.nodes, "kept": d.kept, "exact": d.exact,
+                })).collect::<Vec<_>>(),
+            },
         },
         "nodes": tree.nodes.len(),
         "pruned": tree.pruned,
-        "sequence_count": tree.nodes.len(),
+        "sequence_count": ctx.listed_count(),
     });
     let Value::Object(fields) = value else {
         return JsonMap::new();
@@ -57,10 +71,12 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     }
     out.write_all(b"  \"sequences\": [")?;
     let mut first = true;
-    for_each_ranked(ctx.chain, ctx.tree, ctx.top, |s| {
+    let unit = ctx.time_unit();
+    let dt = ctx.model.dt_in_unit();
+    for_each_ranked(ctx, |s| {
         out.write_all(if first { b"\n    " } else { b",\n    " })?;
         first = false;
-        serde_json::to_writer(&mut *out, &sequence(&s))?;
+        serde_json::to_writer(&mut *out, &sequence(&s, dt, unit))?;
         Ok(())
     })?;
     out.write_all(b"\n  ],\n  \"tree\": {\"top_event\": ")?;
@@ -86,10 +102,11 @@ fn write_tree(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> 
                 let cell = ctx.chain.cell(n.state as usize);
                 write!(
                     out,
-                    "\n{{\"cell\":{},\"step_probability\":{},\"path_probability\":{},\"children\":[",
+                    "\n{{\"cell\":{},\"step_probability\":{},\"path_probability\":{},\"weight\":{},\"children\":[",
                     Value::from(space.describe(cell).one_based()),
                     Value::from(n.step_probability),
                     Value::from(n.path_probability),
+                    Value::from(ctx.weights.node[i]),
                 )?;
                 stack.push((n.children(), true));
             }
@@ -105,16 +122,34 @@ fn write_tree(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> 
     Ok(())
 }
 
-pub fn sequence(s: &SequenceView) -> Value {
+/// One sequence: its rank, weight and path probability, its steps from the start cell, and
+/// its component changes in words and as data.
+pub fn sequence(s: &SequenceView, dt: f64, unit: &str) -> Value {
+    let last = s.steps.len().saturating_sub(1);
     json!({
         "rank": s.rank,
+        "weight": s.weight,
         "path_probability": s.path_probability,
-        "steps": s.steps.iter().map(step).collect::<Vec<_>>(),
-        "events": s.events,
+        "steps": s.steps.iter().enumerate().map(|(k, st)| step(st, k, k as f64 * dt, k == last)).collect::<Vec<_>>(),
+        "events": s.events.iter().map(|e| e.words(unit)).collect::<Vec<_>>(),
+        "component_events": s.events.iter().map(|e| json!({
+            "component": e.component,
+            "from": e.from,
+            "to": e.to,
+            "k": e.k,
+            "t": e.time,
+        })).collect::<Vec<_>>(),
     })
 }
 
-pub fn step(s: &StepView) -> Value {
+fn split(term: &StepSplit) -> Value {
+    json!({ "cell": term.to, "g": { "points": term.points, "of": term.of }, "h": term.h })
+}
+
+/// One cell of a sequence: `k` and its time `t` from the sequence's start, its step's
+/// probability split into `q = h × g` (for the last step, one term per cell of the Top Event
+/// it can enter), its ranges and states.
+pub fn step(s: &StepView, k: usize, t: f64, last: bool) -> Value {
     let mut ranges = JsonMap::new();
     for r in &s.ranges {
         ranges.insert(r.name.clone(), json!([r.lo, r.hi]));
@@ -127,11 +162,25 @@ pub fn step(s: &StepView) -> Value {
                 .collect(),
         )
     };
-    json!({
+    let mut value = json!({
+        "k": k,
+        "t": t,
         "cell": s.vector,
         "step_probability": s.step_probability,
-        "ranges": ranges,
-        "components": pairs(&s.components),
-        "modes": pairs(&s.modes),
-    })
+    });
+    if let Value::Object(fields) = &mut value {
+        if last {
+            fields.insert(
+                "top_event_entries".into(),
+                Value::Array(s.split.iter().map(split).collect()),
+            );
+        } else if let Some(term) = s.split.first() {
+            fields.insert("g".into(), json!({ "points": term.points, "of": term.of }));
+            fields.insert("h".into(), json!(term.h));
+        }
+        fields.insert("ranges".into(), Value::Object(ranges));
+        fields.insert("components".into(), pairs(&s.components));
+        fields.insert("modes".into(), pairs(&s.modes));
+    }
+    value
 }

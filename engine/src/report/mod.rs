@@ -1,6 +1,7 @@
-//! Results for people and scripts: BPA sequences decoded into value ranges, component states
-//! and events in words, rendered as text, JSON, CSV or Graphviz DOT; forward evolution as text,
-//! JSON or CSV. The TUI shows the same decoded views.
+//! Results for people and scripts: BPA sequences decoded into value ranges, component states,
+//! times and events in words, with their weights from the initial state and `q = h × g` step by
+//! step, rendered as text, JSON, CSV or Graphviz DOT; forward evolution as text, JSON or CSV.
+//! The TUI shows the same decoded views.
 
 pub mod check;
 pub mod csv;
@@ -11,9 +12,12 @@ pub mod map;
 pub mod simulate;
 pub mod text;
 
+pub use crate::format::{fmt_number, fmt_probability, fmt_time};
+
 use crate::bpa::{ROOT, Tree};
 use crate::markov::Chain;
 use crate::space::{Cell, CellSpace, RegionKind};
+use crate::weight::Weights;
 
 /// A variable's range in a cell.
 #[derive(Debug, Clone, PartialEq)]
@@ -39,6 +43,99 @@ pub struct StepView {
     pub components: Vec<(String, String)>,
     /// `(mode name, value name)`.
     pub modes: Vec<(String, String)>,
+    /// The step's `q = h × g` (left empty by `step_view`; `sequence` fills it in).
+    pub split: Vec<StepSplit>,
+}
+
+/// One term of a step's `q = Σ h × g`: the next cell (or, for the step into the lumped Top
+/// Event, each cell of the event it can enter), the sample points of this cell that land in
+/// its region, and the component transition into its configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepSplit {
+    pub to: Vec<u64>,
+    /// Sample points that land in the target's region, of `of`: `g = points / of`.
+    pub points: u32,
+    pub of: u32,
+    pub h: f64,
+}
+
+/// A component's change of state between two cells of a sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EventView {
+    /// "Minor Brake Fault", or "P1 stuck on" when another component has a state of that name.
+    pub phrase: String,
+    pub component: String,
+    pub from: String,
+    pub to: String,
+    /// The cell (`k`) that is the first in the new state: the change happens at `t = k·dt`
+    /// after the sequence's start, between steps `k` and `k + 1`.
+    pub k: usize,
+    /// `k·dt` in the scenario's unit of time.
+    pub time: f64,
+}
+
+impl EventView {
+    /// "Minor Brake Fault at t = 0.6667 s (between steps 1 and 2); step 2 is simulated with it".
+    pub fn words(&self, unit: &str) -> String {
+        format!(
+            "{} at t = {} {unit} (between steps {} and {}); step {} is simulated with it",
+            self.phrase,
+            fmt_time(self.time),
+            self.k,
+            self.k + 1,
+            self.k + 1
+        )
+    }
+}
+
+/// How sequences are ranked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rank {
+    /// By weight: the probability of entering the Top Event through the sequence within the
+    /// mission time, from the initial state.
+    Weight,
+    /// By path probability: the probability of following the sequence given a start in its
+    /// first cell.
+    Path,
+}
+
+impl Rank {
+    pub fn name(self) -> &'static str {
+        match self {
+            Rank::Weight => "weight",
+            Rank::Path => "path",
+        }
+    }
+}
+
+/// Which sequences a report lists (every one by default).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SequenceFilter {
+    /// Only sequences with a component change between their cells.
+    pub with_events: bool,
+    /// Only sequences whose first cell has these component states: `(component, state)`,
+    /// 0-based.
+    pub start_config: Vec<(usize, u32)>,
+}
+
+impl SequenceFilter {
+    pub fn is_empty(&self) -> bool {
+        !self.with_events && self.start_config.is_empty()
+    }
+
+    /// Whether the sequence that starts at `node` is listed.
+    pub fn accepts(&self, chain: &Chain<'_>, tree: &Tree, node: u32) -> bool {
+        let space = chain.map.space();
+        let path = tree.path(node);
+        let config = |i: u32| chain.cell(tree.nodes[i as usize].state as usize).config;
+        if self.with_events && !path.windows(2).any(|w| config(w[0]) != config(w[1])) {
+            return false;
+        }
+        let states = space.config_states(config(node));
+        self.start_config
+            .iter()
+            .all(|&(m, state)| states[m] == state)
+    }
 }
 
 /// A ranked sequence: start in the first cell, follow the steps, enter the Top Event.
@@ -47,9 +144,12 @@ pub struct SequenceView {
     pub rank: usize,
     pub node: u32,
     pub path_probability: f64,
+    /// The probability of entering the Top Event through this sequence within the mission
+    /// time, from the initial state (semantics §8).
+    pub weight: f64,
     pub steps: Vec<StepView>,
-    /// Component changes in words: "Minor Brake Fault at step 1".
-    pub events: Vec<String>,
+    /// Component changes between consecutive cells.
+    pub events: Vec<EventView>,
 }
 
 /// Decodes a cell into a step view.
@@ -92,41 +192,100 @@ pub fn step_view(space: &CellSpace, cell: Cell, step_probability: f64) -> StepVi
             .zip(&d.modes)
             .map(|(m, &v)| (m.name.clone(), m.values[v as usize].clone()))
             .collect(),
+        split: Vec::new(),
     }
 }
 
-/// The sequence that starts at a node of the tree.
-pub fn sequence(chain: &Chain<'_>, tree: &Tree, node: u32, rank: usize) -> SequenceView {
+/// The terms of `q(to | from)`; `to = None` for the step into Top Event `event`, whose every
+/// cell is a term.
+pub fn step_split(
+    chain: &Chain<'_>,
+    from: usize,
+    to: Option<usize>,
+    event: usize,
+) -> Vec<StepSplit> {
     let space = chain.map.space();
-    let steps: Vec<StepView> = tree
-        .path(node)
-        .into_iter()
-        .map(|i| {
+    let (region, config) = chain.split(from);
+    let row = chain.map.row(region, config);
+    let of = chain.map.samples_per_cell();
+    let mut out = Vec::new();
+    for step in chain.transitions.successors(config) {
+        for (target, points) in row.entries() {
+            let s = chain.state(target, step.config);
+            let wanted = match to {
+                Some(t) => s == t,
+                None => chain.in_top_event(s, event),
+            };
+            if wanted {
+                out.push(StepSplit {
+                    to: space.describe(chain.cell(s)).one_based(),
+                    points,
+                    of,
+                    h: step.probability,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The sequence that starts at a node of the tree, with its weight, its steps' `q = h × g`
+/// and its events timed in steps of `dt` (in the scenario's unit).
+pub fn sequence(
+    chain: &Chain<'_>,
+    tree: &Tree,
+    weights: &Weights,
+    dt: f64,
+    node: u32,
+    rank: usize,
+) -> SequenceView {
+    let space = chain.map.space();
+    let path = tree.path(node);
+    let mut steps: Vec<StepView> = path
+        .iter()
+        .map(|&i| {
             let n = &tree.nodes[i as usize];
             step_view(space, chain.cell(n.state as usize), n.step_probability)
         })
         .collect();
-    let events = component_events(space, &steps);
+    for (k, &i) in path.iter().enumerate() {
+        let n = &tree.nodes[i as usize];
+        let next = path
+            .get(k + 1)
+            .map(|&j| tree.nodes[j as usize].state as usize);
+        steps[k].split = step_split(chain, n.state as usize, next, tree.params.event);
+    }
+    let events = component_events(space, &steps, dt);
     SequenceView {
         rank,
         node,
         path_probability: tree.nodes[node as usize].path_probability,
+        weight: weights.node[node as usize],
         steps,
         events,
     }
 }
 
-/// Component state changes between consecutive cells, in words. A state name is used alone
-/// when no other component has a state of that name ("Minor Brake Fault at step 1"); otherwise
-/// the component is named too ("P1 stuck on at step 3").
-pub fn component_events(space: &CellSpace, steps: &[StepView]) -> Vec<String> {
+/// Component state changes between consecutive cells, timed: the change into cell `k` happens
+/// at `t = k·dt` after the sequence's start. A state name is used alone when no other
+/// component has a state of that name ("Minor Brake Fault"); otherwise the component is named
+/// too ("P1 stuck on").
+pub fn component_events(space: &CellSpace, steps: &[StepView], dt: f64) -> Vec<EventView> {
     let mut out = Vec::new();
     for (i, pair) in steps.windows(2).enumerate() {
         let before = space.config_states(pair[0].cell.config);
         let after = space.config_states(pair[1].cell.config);
         for (m, (&a, &b)) in before.iter().zip(&after).enumerate() {
             if a != b {
-                out.push(format!("{} at step {}", state_phrase(space, m, b), i + 1));
+                let c = &space.components[m];
+                out.push(EventView {
+                    phrase: state_phrase(space, m, b),
+                    component: c.name.clone(),
+                    from: c.values[a as usize].clone(),
+                    to: c.values[b as usize].clone(),
+                    k: i + 1,
+                    time: (i + 1) as f64 * dt,
+                });
             }
         }
     }
@@ -148,32 +307,47 @@ fn state_phrase(space: &CellSpace, component: usize, state: u32) -> String {
     }
 }
 
-/// The ranked sequences, at most `limit` of them (0: all).
-pub fn ranked_sequences(chain: &Chain<'_>, tree: &Tree, limit: usize) -> Vec<SequenceView> {
+/// The ranked sequences of a report, at most `ctx.top` of them (0: all).
+pub fn ranked_sequences(ctx: &RunContext<'_>) -> Vec<SequenceView> {
     let mut out = Vec::new();
-    let _ = for_each_ranked(chain, tree, limit, |s| {
+    let _ = for_each_ranked(ctx, |s| {
         out.push(s);
         Ok(())
     });
     out
 }
 
-/// Hands the ranked sequences to `f` one at a time, at most `limit` of them (0: all): a tree of
-/// millions of nodes is decoded one sequence at a time, never all at once.
+/// The nodes of the tree in the order of `rank`: by weight or by path probability, then as
+/// `Tree::ranked` breaks ties.
+pub fn ranked_nodes(tree: &Tree, weights: &Weights, rank: Rank) -> Vec<u32> {
+    match rank {
+        Rank::Path => tree.ranked(),
+        Rank::Weight => tree.ranked_by(&weights.node),
+    }
+}
+
+/// Hands the listed sequences to `f` one at a time, in the report's order and filter, at most
+/// `ctx.top` of them (0: all): a tree of millions of nodes is decoded one sequence at a time,
+/// never all at once.
 pub fn for_each_ranked(
-    chain: &Chain<'_>,
-    tree: &Tree,
-    limit: usize,
+    ctx: &RunContext<'_>,
     mut f: impl FnMut(SequenceView) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
-    let order = tree.ranked();
-    let take = if limit == 0 {
-        order.len()
-    } else {
-        limit.min(order.len())
-    };
-    for (rank, &node) in order[..take].iter().enumerate() {
-        f(sequence(chain, tree, node, rank + 1))?;
+    let limit = if ctx.top == 0 { usize::MAX } else { ctx.top };
+    let mut rank = 0;
+    for node in ctx.listed() {
+        if rank == limit {
+            break;
+        }
+        rank += 1;
+        f(sequence(
+            ctx.chain,
+            ctx.tree,
+            ctx.weights,
+            ctx.model.dt_in_unit(),
+            node,
+            rank,
+        ))?;
     }
     Ok(())
 }
@@ -214,43 +388,6 @@ pub fn write_run(
     }
 }
 
-/// Formats a probability compactly: 4 significant digits, scientific below 1e-3.
-pub fn fmt_probability(p: f64) -> String {
-    if p == 0.0 {
-        return "0".to_string();
-    }
-    if p.abs() >= 1e-3 && p.abs() < 1e4 {
-        // Four significant digits below 1, as the exponent form below gives (0.004816, not
-        // 0.0048); four decimals from 1 up (sums of probabilities such as the coverage).
-        let decimals = (3 - p.abs().log10().floor() as i32).max(4) as usize;
-        let s = format!("{p:.decimals$}");
-        let s = if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.')
-        } else {
-            &s
-        };
-        return s.to_string();
-    }
-    let s = format!("{p:.3e}");
-    match s.split_once('e') {
-        Some((mantissa, exp)) => {
-            let m = mantissa.trim_end_matches('0').trim_end_matches('.');
-            format!("{m}e{exp}")
-        }
-        None => s,
-    }
-}
-
-/// Formats a bound: integers without a fraction, others with up to 6 significant digits.
-pub fn fmt_number(x: f64) -> String {
-    if x == x.trunc() && x.abs() < 1e15 {
-        return format!("{}", x as i64);
-    }
-    let s = format!("{x:.6}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    s.to_string()
-}
-
 /// `[lo, hi) unit` for a range.
 pub fn fmt_range(r: &RangeView) -> String {
     let unit = if r.unit.is_empty() {
@@ -275,6 +412,9 @@ pub struct RunContext<'a> {
     pub model: &'a crate::model::Model,
     pub chain: &'a Chain<'a>,
     pub tree: &'a Tree,
+    pub weights: &'a Weights,
+    pub rank: Rank,
+    pub filter: &'a SequenceFilter,
     /// Ranked sequences to list (0: all).
     pub top: usize,
     /// Tree nodes to print in the text tree (0: all).
@@ -282,6 +422,33 @@ pub struct RunContext<'a> {
 }
 
 impl RunContext<'_> {
+    /// The nodes the report lists, in its order: ranked, then filtered.
+    pub fn listed(&self) -> impl Iterator<Item = u32> + '_ {
+        ranked_nodes(self.tree, self.weights, self.rank)
+            .into_iter()
+            .filter(|&n| self.filter.accepts(self.chain, self.tree, n))
+    }
+
+    /// How many sequences pass the filter.
+    pub fn listed_count(&self) -> usize {
+        if self.filter.is_empty() {
+            self.tree.nodes.len()
+        } else {
+            (0..self.tree.nodes.len() as u32)
+                .filter(|&n| self.filter.accepts(self.chain, self.tree, n))
+                .count()
+        }
+    }
+
+    /// The mission time in the scenario's unit.
+    pub fn mission_time(&self) -> f64 {
+        self.weights.mission_steps as f64 * self.model.dt_in_unit()
+    }
+
+    pub fn time_unit(&self) -> &'static str {
+        self.model.time_unit.symbol()
+    }
+
     pub fn event_name(&self) -> &str {
         &self.model.top_events[self.tree.params.event].name
     }
@@ -289,28 +456,5 @@ impl RunContext<'_> {
     pub fn event_cells(&self) -> u64 {
         let e = &self.model.top_events[self.tree.params.event];
         e.regular_cell_count() + e.sink_cell_count()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn probabilities_print_compactly() {
-        assert_eq!(fmt_probability(0.5), "0.5");
-        assert_eq!(fmt_probability(2e-7), "2e-7");
-        assert_eq!(fmt_probability(1.0 / 3.0 * 1e-7), "3.333e-8");
-        assert_eq!(fmt_probability(1.0), "1");
-        // Four significant digits across the fixed-point range too.
-        assert_eq!(fmt_probability(0.004816), "0.004816");
-        assert_eq!(fmt_probability(0.485381), "0.4854");
-        assert_eq!(fmt_probability(0.0012346), "0.001235");
-        assert_eq!(fmt_probability(0.99996), "1");
-        assert_eq!(fmt_probability(12.5), "12.5");
-        assert_eq!(fmt_probability(22.02384), "22.0238");
-        assert_eq!(fmt_probability(0.0), "0");
-        assert_eq!(fmt_number(-5.0), "-5");
-        assert_eq!(fmt_number(std::f64::consts::PI / 3.0), "1.047198");
     }
 }

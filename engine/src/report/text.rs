@@ -1,10 +1,14 @@
-//! Text of a BPA run for a terminal: a summary, the tree drawn as the paper's Figures 7-8 (the
-//! Top Event at the root, each node with its cell vector and probability), and the ranked
-//! sequences with every cell decoded into ranges and states.
+//! Text of a BPA run for a terminal: a summary (with the probability of the Top Event within the
+//! mission time and the coverage of the tree in that currency), the tree drawn as the paper's
+//! Figures 7-8 (the Top Event at the root, each node with its cell vector, probabilities and
+//! weight), and the ranked sequences with every cell decoded into ranges, states and times.
 
 use std::fmt::Write;
 
-use super::{RunContext, SequenceView, children, fmt_probability, fmt_range, ranked_sequences};
+use super::{
+    Rank, RunContext, SequenceView, children, fmt_probability, fmt_range, fmt_time,
+    ranked_sequences,
+};
 use crate::bpa::ROOT;
 use crate::model::human_bytes;
 
@@ -48,9 +52,34 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
         t.pruned,
         t.seconds
     );
+    let w = &ctx.weights.coverage;
+    let unit = ctx.time_unit();
+    let mission = format!("{} {unit}", fmt_time(ctx.mission_time()));
     let _ = writeln!(
         out,
-        "Coverage   kept {} of the exact total {} ({:.4}%)",
+        "Mission    {} steps ({mission}) from the initial state: P({} within {mission}) = {} by forward evolution",
+        ctx.weights.mission_steps,
+        ctx.event_name(),
+        fmt_probability(w.exact),
+    );
+    let _ = writeln!(
+        out,
+        "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%)",
+        fmt_probability(w.kept),
+        100.0 * w.fraction()
+    );
+    let _ = writeln!(
+        out,
+        "Faults     {} of it enters through a sequence of at most {} steps with a component change; the tree keeps {} of that ({:.4}%); {} follows a component change at any time",
+        fmt_probability(w.with_component_events),
+        t.params.depth,
+        fmt_probability(w.kept_with_component_events),
+        100.0 * w.component_events_fraction(),
+        fmt_probability(w.after_component_events),
+    );
+    let _ = writeln!(
+        out,
+        "Given     the start cell of each sequence, its path probabilities sum to {} of the exact {} ({:.4}%); a sum over different start cells, not a probability",
         fmt_probability(t.coverage.kept),
         fmt_probability(t.coverage.exact),
         100.0 * t.coverage.fraction()
@@ -101,11 +130,12 @@ fn tree(ctx: &RunContext<'_>, out: &mut String) {
         let cell = ctx.chain.cell(n.state as usize);
         let _ = writeln!(
             out,
-            "{prefix}{}{}  P={}  path={}",
+            "{prefix}{}{}  P={}  path={}  weight={}",
             if last { "└─ " } else { "├─ " },
             space.vector(cell),
             fmt_probability(n.step_probability),
-            fmt_probability(n.path_probability)
+            fmt_probability(n.path_probability),
+            fmt_probability(ctx.weights.node[node as usize])
         );
         printed += 1;
         let child_prefix = format!("{prefix}{}", if last { "   " } else { "│  " });
@@ -114,41 +144,68 @@ fn tree(ctx: &RunContext<'_>, out: &mut String) {
 }
 
 fn sequences(ctx: &RunContext<'_>, out: &mut String) {
-    let t = ctx.tree;
-    let list = ranked_sequences(ctx.chain, t, ctx.top);
+    let list = ranked_sequences(ctx);
+    let listed = ctx.listed_count();
+    let unit = ctx.time_unit();
+    let mission = format!("{} {unit}", fmt_time(ctx.mission_time()));
+    let order = match ctx.rank {
+        Rank::Weight => "by weight",
+        Rank::Path => "by path probability",
+    };
+    let filtered = if ctx.filter.is_empty() {
+        String::new()
+    } else {
+        format!("; {listed} of {} pass the filter", ctx.tree.nodes.len())
+    };
     let _ = writeln!(
         out,
-        "Ranked sequences ({} of {})",
-        list.len(),
-        t.nodes.len()
+        "Ranked sequences, {order} ({} of {listed}{filtered})",
+        list.len()
+    );
+    let _ = writeln!(
+        out,
+        "  weight: the probability that the system, started as the scenario says, enters {} within {mission} through exactly this sequence",
+        ctx.event_name()
+    );
+    let _ = writeln!(
+        out,
+        "  path:   the probability of following the sequence into {} given a start in its first cell",
+        ctx.event_name()
     );
     for s in &list {
         sequence(ctx, s, out);
     }
-    if list.len() < t.nodes.len() {
+    if list.len() < listed {
         let _ = writeln!(
             out,
             "… {} more sequences (raise --top, or 0 for all)",
-            t.nodes.len() - list.len()
+            listed - list.len()
         );
     }
 }
 
-/// One ranked sequence, each cell on its own line with its ranges and states.
+/// One ranked sequence, each cell on its own line with its time, ranges and states.
 pub fn sequence(ctx: &RunContext<'_>, s: &SequenceView, out: &mut String) {
+    let unit = ctx.time_unit();
     let events = if s.events.is_empty() {
         "no component change".to_string()
     } else {
-        s.events.join(", ")
+        s.events
+            .iter()
+            .map(|e| e.words(unit))
+            .collect::<Vec<_>>()
+            .join(", ")
     };
     let _ = writeln!(
         out,
-        "#{:<3} path probability {}  ({} step{}; {events})",
+        "#{:<3} weight {}  path {}  ({} step{}; {events})",
         s.rank,
+        fmt_probability(s.weight),
         fmt_probability(s.path_probability),
         s.steps.len(),
         if s.steps.len() == 1 { "" } else { "s" }
     );
+    let dt = ctx.model.dt_in_unit();
     for (i, step) in s.steps.iter().enumerate() {
         let ranges: Vec<String> = step
             .ranges
@@ -163,12 +220,19 @@ pub fn sequence(ctx: &RunContext<'_>, s: &SequenceView, out: &mut String) {
             .collect();
         let _ = writeln!(
             out,
-            "     k={i} {}  {}  |  {}  → P={}",
+            "     k={i} t={} {unit} {}  {}  |  {}  → P={}",
+            fmt_time(i as f64 * dt),
             step.vector_text,
             ranges.join(", "),
             states.join(", "),
             fmt_probability(step.step_probability)
         );
     }
-    let _ = writeln!(out, "     k={} {}", s.steps.len(), ctx.event_name());
+    let _ = writeln!(
+        out,
+        "     k={} t={} {unit} {}",
+        s.steps.len(),
+        fmt_time(s.steps.len() as f64 * dt),
+        ctx.event_name()
+    );
 }

@@ -151,6 +151,40 @@ impl<'de> Deserialize<'de> for MatrixEntry {
     }
 }
 
+/// A span of time written as whole steps (a TOML integer) or as text with a unit ("60 s").
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpanText {
+    Steps(i64),
+    Text(String),
+}
+
+impl<'de> Deserialize<'de> for SpanText {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl Visitor<'_> for V {
+            type Value = SpanText;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("whole steps (90) or a time with its unit (\"60 s\")")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<SpanText, E> {
+                Ok(SpanText::Steps(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<SpanText, E> {
+                Ok(SpanText::Steps(i64::try_from(v).unwrap_or(i64::MAX)))
+            }
+            fn visit_f64<E: de::Error>(self, v: f64) -> Result<SpanText, E> {
+                Err(E::custom(format!(
+                    "{v} is neither whole steps nor a time with its unit; write steps as a whole number (90) or a time as text (\"60 s\")"
+                )))
+            }
+            fn visit_str<E: de::Error>(self, v: &str) -> Result<SpanText, E> {
+                Ok(SpanText::Text(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// A table given once (`[initial]`) or an array of tables (`[[initial]]`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct OneOrMany<T>(pub Vec<T>);

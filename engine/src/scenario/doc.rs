@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::de::{MatrixEntry, OneOrMany, PerVariable, Real};
+use super::de::{MatrixEntry, OneOrMany, PerVariable, Real, SpanText};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,4 +115,7 @@ pub struct AnalysisDoc {
     pub node_cap: Option<i64>,
     /// Steps of forward evolution the explorer's chart shows.
     pub horizon: Option<i64>,
+    /// The mission time of the weights: whole steps or a time with its unit (default: the
+    /// horizon).
+    pub mission_time: Option<SpanText>,
 }

@@ -99,6 +99,9 @@ impl App {
             model: &self.model,
             chain: &chain,
             tree: &analysis.tree,
+            weights: &analysis.weights,
+            rank: ccmt_engine::report::Rank::Weight,
+            filter: &ccmt_engine::report::SequenceFilter::default(),
             top: 0,
             tree_nodes: 0,
         };

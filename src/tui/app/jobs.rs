@@ -14,13 +14,14 @@ use ccmt_engine::map::{Map, MapError, MapIdentity};
 use ccmt_engine::model::Model;
 
 /// Everything an analysis depends on: the map's identity, the component matrices, the BPA's
-/// settings and the chart's horizon. Equal keys give equal analyses.
+/// settings, the chart's horizon and the mission time. Equal keys give equal analyses.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AnalysisKey {
     pub map: MapIdentity,
     pub matrices: Vec<StepMatrix>,
     pub params: BpaParams,
     pub horizon: usize,
+    pub mission_steps: usize,
 }
 
 impl AnalysisKey {
@@ -30,6 +31,7 @@ impl AnalysisKey {
             matrices: model.components.iter().map(|c| c.matrix.clone()).collect(),
             params: params_of(model),
             horizon: model.analysis.horizon,
+            mission_steps: model.analysis.mission_steps,
         }
     }
 }
