@@ -162,6 +162,37 @@ fn editing_a_failure_probability_is_live_too() {
     assert!(app.analysis_is_current());
 }
 
+/// An uncertain entry, `{ value = 2e-7, error_factor = 3 }`: its value and its error factor
+/// are live fields, and stepping the value keeps the table and its error factor.
+#[test]
+fn an_uncertain_failure_probability_is_a_live_field() {
+    let (mut app, rx) = open(Path::new("scenarios/paper-baseline.toml"));
+    settle(&mut app, &rx);
+    let builds = app.counters.map_builds;
+    let labels: Vec<&str> = app.fields.iter().map(|f| f.label.as_str()).collect();
+    assert!(
+        labels.contains(&"EF Normal → Minor Brake Fault"),
+        "{labels:?}"
+    );
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.label == "P Normal → Minor Brake Fault")
+        .unwrap();
+    app.editor.selected = field;
+    app.perform(ccmt::tui::keymap::Action::FocusPrev);
+    keys(&mut app, &rx, "l");
+    assert_eq!(app.counters.map_builds, builds, "no map rebuild");
+    assert_eq!(app.model.components[0].matrix.get(0, 1), 2e-6);
+    assert!(app.analysis_is_current());
+    let text = app.document.text();
+    assert!(
+        text.contains("{ value = 2e-6, error_factor = 3 }"),
+        "{text}"
+    );
+    assert_eq!(app.model.components[0].uncertain.len(), 2);
+}
+
 #[test]
 fn a_new_reachable_configuration_resumes_the_map() {
     let (mut app, rx) = open(Path::new(DRIFT));

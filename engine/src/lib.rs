@@ -11,13 +11,15 @@
 //! Layers, each importing only those above it in this list: `format`, `space`, `random`,
 //! `fsutil`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `weight`; `report`, `export`, `synthetic`; `jobs`.
+//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`; `report`,
+//! `export`, `synthetic`; `jobs`.
 
 pub mod bpa;
 pub mod components;
 pub mod export;
 pub mod format;
 pub mod fsutil;
+pub mod importance;
 pub mod jobs;
 pub mod map;
 pub mod markov;
@@ -30,4 +32,5 @@ pub mod space;
 pub mod synthetic;
 pub mod system;
 pub mod topevent;
+pub mod uncertainty;
 pub mod weight;

@@ -106,6 +106,17 @@ pub struct RunArgs {
     /// List only sequences whose first cell has this component state (repeatable).
     #[arg(long, value_name = "NAME=STATE")]
     pub start_config: Vec<String>,
+    /// Sample the uncertain failure data N times and report the mean and 5/50/95 % points of
+    /// P(Top Event within the mission time) and of the listed sequences' weights.
+    #[arg(long, value_name = "N")]
+    pub uncertainty: Option<usize>,
+    /// Seed of the uncertainty samples: the same seed gives the same figures on any thread
+    /// count.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub seed: u64,
+    /// Leave out the importance measures of the component events.
+    #[arg(long)]
+    pub no_importance: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -84,6 +84,20 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Sample a scenario's uncertain failure data: P(TE by T) and the weights of the first
+    /// listed sequences, re-run on the same map (the map is built once, outside the timing).
+    Uncertainty {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 1000)]
+        samples: usize,
+        /// Sequences whose weights are sampled too (the best by weight).
+        #[arg(long, default_value_t = 25)]
+        sequences: usize,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Build a scenario's map.
     Map {
         scenario: PathBuf,
@@ -260,6 +274,69 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                 }
             };
             report(value, as_json)
+        }
+        BenchCommand::Uncertainty {
+            scenario,
+            samples,
+            sequences,
+            repeats,
+            json: as_json,
+        } => {
+            use ccmt_engine::uncertainty::{UncertaintyRequest, sample};
+            let model = ccmt_engine::model::load(&scenario)?;
+            let map = build_map(&model.map_request(), &BuildControl::default(), None)
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
+            let chain = Chain::new(&map, &model.transitions, &model.top_events)
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
+            let a = model.analysis;
+            let params = BpaParams {
+                event: 0,
+                depth: a.depth,
+                truncation: a.truncation,
+                node_cap: a.node_cap,
+            };
+            let tree = bpa::search(&chain, params, None);
+            let weights =
+                ccmt_engine::weight::weigh(&chain, &tree, &model.initial, a.mission_steps, None)
+                    .map_err(|e| ExitError::Failure(e.to_string()))?;
+            let nodes: Vec<u32> = tree
+                .ranked_by(&weights.node)
+                .into_iter()
+                .take(sequences)
+                .collect();
+            let request = UncertaintyRequest {
+                samples,
+                seed: 1,
+                mission_steps: a.mission_steps,
+                nodes: &nodes,
+                curve_steps: 0,
+            };
+            let mut times = Vec::new();
+            for _ in 0..repeats.max(1) {
+                let started = Instant::now();
+                sample(&model, &chain, &tree, &request, Some(&INTERRUPTED), None)
+                    .map_err(|e| ExitError::Failure(e.to_string()))?;
+                if interrupted() {
+                    return Err(ExitError::Interrupted);
+                }
+                times.push(started.elapsed().as_secs_f64());
+            }
+            let seconds = median(times);
+            report(
+                json!({
+                    "benchmark": "uncertainty",
+                    "scenario": model.name,
+                    "threads": threads,
+                    "repeats": repeats,
+                    "samples": samples,
+                    "sequences": nodes.len(),
+                    "mission_steps": a.mission_steps,
+                    "chain_states": chain.state_count(),
+                    "seconds_median": seconds,
+                    "samples_per_second": samples as f64 / seconds,
+                }),
+                as_json,
+            )
         }
         BenchCommand::Map {
             scenario,

@@ -3,9 +3,14 @@
 //! DOT.
 
 use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::importance::{self, ImportanceError};
 use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation};
 use ccmt_engine::report::{self, Rank, RunContext, SequenceFilter};
+use ccmt_engine::uncertainty::{self, UncertaintyError, UncertaintyRequest};
 use ccmt_engine::weight::{self, WeightError};
+
+/// The most sequences whose weights an uncertainty run samples.
+const MAX_SAMPLED_SEQUENCES: usize = 1000;
 
 use super::output::write_out;
 use super::{AnalysisArgs, Globals, RankBy, RunArgs, RunFormat, chain_of, maps, top_event_index};
@@ -28,6 +33,66 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
             WeightError::Cancelled => ExitError::Interrupted,
             e => ExitError::Failure(e.to_string()),
         })?;
+    let rank = match args.rank {
+        RankBy::Weight => Rank::Weight,
+        RankBy::Path => Rank::Path,
+    };
+    let importance = if args.no_importance {
+        None
+    } else {
+        let matrices: Vec<_> = model.components.iter().map(|c| c.matrix.clone()).collect();
+        let table = importance::importance(
+            &chain,
+            &model.space,
+            &matrices,
+            &model.initial,
+            params.event,
+            mission,
+            Some(&INTERRUPTED),
+        )
+        .map_err(|e| match e {
+            ImportanceError::Cancelled => ExitError::Interrupted,
+            e => ExitError::Failure(e.to_string()),
+        })?;
+        Some(table)
+    };
+    let top = args.top.unwrap_or(if args.format == RunFormat::Text {
+        25
+    } else {
+        0
+    });
+    let uncertainty = match args.uncertainty {
+        None => None,
+        Some(samples) => {
+            // The sequences sampled: the listed ones, at most MAX_SAMPLED_SEQUENCES.
+            let listed: Vec<u32> = report::ranked_nodes(&tree, &weights, rank)
+                .into_iter()
+                .filter(|&n| filter.accepts(&chain, &tree, n))
+                .take(if top == 0 {
+                    MAX_SAMPLED_SEQUENCES
+                } else {
+                    top.min(MAX_SAMPLED_SEQUENCES)
+                })
+                .collect();
+            let request = UncertaintyRequest {
+                samples,
+                seed: args.seed,
+                mission_steps: mission,
+                nodes: &listed,
+                curve_steps: 0,
+            };
+            let result =
+                uncertainty::sample(&model, &chain, &tree, &request, Some(&INTERRUPTED), None)
+                    .map_err(|e| match e {
+                        UncertaintyError::Cancelled => ExitError::Interrupted,
+                        UncertaintyError::NothingUncertain | UncertaintyError::NoSamples => {
+                            ExitError::Input(format!("--uncertainty: {e}"))
+                        }
+                        e => ExitError::Failure(e.to_string()),
+                    })?;
+            Some(result)
+        }
+    };
     let top = args.top.unwrap_or(if args.format == RunFormat::Text {
         25
     } else {
@@ -38,11 +103,10 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
         chain: &chain,
         tree: &tree,
         weights: &weights,
-        rank: match args.rank {
-            RankBy::Weight => Rank::Weight,
-            RankBy::Path => Rank::Path,
-        },
+        rank,
         filter: &filter,
+        importance: importance.as_ref(),
+        uncertainty: uncertainty.as_ref(),
         top,
         tree_nodes: args.tree_nodes,
     };

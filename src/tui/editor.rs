@@ -224,21 +224,39 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
                 for (r, row) in rows.iter().enumerate() {
                     let Some(row) = row.as_array() else { continue };
                     for (c, entry) in row.iter().enumerate() {
-                        // "rest" follows from the row; rates on the diagonal are zero. An
-                        // expression ("1/438") is a number too.
-                        let numeric = entry.as_float().is_some()
-                            || entry.as_integer().is_some()
-                            || entry.as_str().is_some_and(|t| {
-                                ccmt_engine::scenario::de::parse_expression(t).is_ok()
-                            });
-                        if !numeric || (matrix == "rates" && r == c) {
-                            continue;
-                        }
                         let from = states.get(r).map_or("?", String::as_str);
                         let to = states.get(c).map_or("?", String::as_str);
                         let what = if matrix == "rates" { "rate" } else { "P" };
+                        let at = k.key(matrix).index(r).index(c);
+                        // An uncertain entry, { value = 2e-7, error_factor = 3 }: its value and
+                        // its error factor are both live fields.
+                        if let Some(table) = entry.as_inline_table() {
+                            if table.get("value").is_some_and(is_number) {
+                                out.push(field(
+                                    at.key("value"),
+                                    &group,
+                                    &format!("{what} {from} → {to}"),
+                                    kind,
+                                    true,
+                                ));
+                            }
+                            if table.get("error_factor").is_some_and(is_number) {
+                                out.push(field(
+                                    at.key("error_factor"),
+                                    &group,
+                                    &format!("EF {from} → {to}"),
+                                    FieldKind::Real,
+                                    true,
+                                ));
+                            }
+                            continue;
+                        }
+                        // "rest" follows from the row; rates on the diagonal are zero.
+                        if !is_number(entry) || (matrix == "rates" && r == c) {
+                            continue;
+                        }
                         out.push(field(
-                            k.key(matrix).index(r).index(c),
+                            at,
                             &group,
                             &format!("{what} {from} → {to}"),
                             kind,
@@ -345,6 +363,15 @@ fn field(key: KeyPath, group: &str, label: &str, kind: FieldKind, live: bool) ->
 
 /// The numbers under a table, depth first: plain numbers, expression strings, and array
 /// elements.
+/// A number, or an expression that is one ("1/438").
+fn is_number(value: &Value) -> bool {
+    value.as_float().is_some()
+        || value.as_integer().is_some()
+        || value
+            .as_str()
+            .is_some_and(|t| ccmt_engine::scenario::de::parse_expression(t).is_ok())
+}
+
 fn numeric_leaves(item: &Item, key: &KeyPath, label: &str, group: &str, out: &mut Vec<Field>) {
     let join = |name: &str| {
         if label.is_empty() {

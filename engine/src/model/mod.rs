@@ -40,10 +40,11 @@ pub fn load(path: &Path) -> Result<Model, ScenarioError> {
     Model::from_parsed(&parsed)
 }
 
-/// How a component's matrix was given, for reports.
+/// How a component's matrix was given, for reports and for rebuilding it from other values.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MatrixSource {
-    PerStep,
+    /// Per-step probabilities; per row, the column given as `"rest"`, if any.
+    PerStep { rest: Vec<Option<usize>> },
     /// Rates per `unit`, converted over `dt`.
     Rates {
         unit: TimeUnit,
@@ -55,7 +56,11 @@ pub enum MatrixSource {
 pub struct Component {
     pub matrix: StepMatrix,
     pub source: MatrixSource,
+    /// The entries whose values are uncertain (an error factor or bounds), in row order.
+    pub uncertain: Vec<Uncertain>,
 }
+
+pub use component::{FailureLaw, Uncertain};
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Analysis {

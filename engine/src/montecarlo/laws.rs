@@ -69,7 +69,7 @@ impl Law {
                         factor,
                     })
                 }
-                MatrixSource::PerStep => {
+                MatrixSource::PerStep { .. } => {
                     let n = c.matrix.states();
                     let mut biased = Vec::with_capacity(n);
                     let mut log_ratio = Vec::with_capacity(n);

@@ -39,6 +39,14 @@ impl Stream {
         unit_open(self.next_u64())
     }
 
+    /// A standard normal number (Box-Muller from two uniforms; the second normal of the pair
+    /// is not kept, so each call costs two draws and the stream stays a pure function of the
+    /// draw number).
+    pub fn normal(&mut self) -> f64 {
+        let r = (-2.0 * self.uniform_open().ln()).sqrt();
+        r * (std::f64::consts::TAU * self.uniform()).cos()
+    }
+
     /// An exponential time of rate `rate` (infinite for a rate of 0).
     pub fn exponential(&mut self, rate: f64) -> f64 {
         if rate > 0.0 {
@@ -87,6 +95,15 @@ mod tests {
         // Standard errors: 0.00065 for the mean, 0.0002 for the variance.
         assert!((mean - 0.5).abs() < 0.003, "mean {mean}");
         assert!((var - 1.0 / 12.0).abs() < 0.001, "variance {var}");
+        let mut g = Stream::new(3, 0);
+        let normals: Vec<f64> = (0..n).map(|_| g.normal()).collect();
+        let m = normals.iter().sum::<f64>() / f64::from(n);
+        let v = normals.iter().map(|z| (z - m) * (z - m)).sum::<f64>() / f64::from(n);
+        // Standard errors 0.0022 and 0.0032; and the 95 % point near 1.645.
+        assert!(m.abs() < 0.01, "normal mean {m}");
+        assert!((v - 1.0).abs() < 0.015, "normal variance {v}");
+        let above = normals.iter().filter(|&&z| z > 1.644_853_6).count() as f64 / f64::from(n);
+        assert!((above - 0.05).abs() < 0.003, "P(z > 1.645) = {above}");
         let mut e = Stream::new(2, 0);
         let m: f64 = (0..n).map(|_| e.exponential(2.0)).sum::<f64>() / f64::from(n);
         assert!((m - 0.5).abs() < 0.006, "exponential mean {m}");

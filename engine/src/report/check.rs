@@ -40,7 +40,7 @@ pub fn text(model: &Model) -> String {
     }
     for (c, comp) in s.components.iter().zip(&model.components) {
         let how = match &comp.source {
-            MatrixSource::PerStep => "per-step probabilities".to_string(),
+            MatrixSource::PerStep { .. } => "per-step probabilities".to_string(),
             MatrixSource::Rates { unit, .. } => {
                 format!("rates per {} converted over dt", unit.symbol())
             }

@@ -58,6 +58,16 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
         "pruned": tree.pruned,
         "sequence_count": ctx.listed_count(),
     });
+    let Value::Object(mut fields) = value else {
+        return JsonMap::new();
+    };
+    if let Some(table) = ctx.importance {
+        fields.insert("importance".into(), importance(ctx, table));
+    }
+    if let Some(u) = ctx.uncertainty {
+        fields.insert("uncertainty".into(), uncertainty(u));
+    }
+    let value = Value::Object(fields);
     let Value::Object(fields) = value else {
         return JsonMap::new();
     };
@@ -120,6 +130,51 @@ fn write_tree(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> 
         }
     }
     Ok(())
+}
+
+fn importance(ctx: &RunContext<'_>, table: &crate::importance::ImportanceTable) -> Value {
+    let space = &ctx.model.space;
+    Value::Array(
+        table
+            .events
+            .iter()
+            .map(|i| {
+                let c = &space.components[i.event.component];
+                json!({
+                    "component": c.name,
+                    "from": c.values[i.event.from as usize],
+                    "to": c.values[i.event.to as usize],
+                    "fussell_vesely": i.fussell_vesely,
+                    "raw": i.raw,
+                    "rrw": i.rrw,
+                    "birnbaum": i.birnbaum,
+                    "risk_impossible": i.impossible,
+                    "risk_certain": i.certain,
+                })
+            })
+            .collect(),
+    )
+}
+
+fn quantiles(q: &crate::uncertainty::Quantiles) -> Value {
+    json!({ "mean": q.mean, "p05": q.p05, "p50": q.p50, "p95": q.p95 })
+}
+
+fn uncertainty(u: &crate::uncertainty::Uncertainty) -> Value {
+    json!({
+        "samples": u.samples,
+        "seed": u.seed,
+        "uncertain_entries": u.entries,
+        "redrawn": u.redrawn,
+        "top_event": quantiles(&u.top_event),
+        "sequences": u.sequences.iter().enumerate().map(|(k, q)| {
+            let mut v = quantiles(q);
+            if let Value::Object(m) = &mut v {
+                m.insert("rank".into(), json!(k + 1));
+            }
+            v
+        }).collect::<Vec<_>>(),
+    })
 }
 
 /// One sequence: its rank, weight and path probability, its steps from the start cell, and

@@ -15,8 +15,10 @@ pub mod text;
 pub use crate::format::{fmt_number, fmt_probability, fmt_time};
 
 use crate::bpa::{ROOT, Tree};
+use crate::importance::ImportanceTable;
 use crate::markov::Chain;
 use crate::space::{Cell, CellSpace, RegionKind};
+use crate::uncertainty::Uncertainty;
 use crate::weight::Weights;
 
 /// A variable's range in a cell.
@@ -415,6 +417,11 @@ pub struct RunContext<'a> {
     pub weights: &'a Weights,
     pub rank: Rank,
     pub filter: &'a SequenceFilter,
+    /// The importance of each component event, when computed.
+    pub importance: Option<&'a ImportanceTable>,
+    /// The sampled uncertainty of the failure data, when asked for; its sequences are the
+    /// first listed ones, in the report's order.
+    pub uncertainty: Option<&'a Uncertainty>,
     /// Ranked sequences to list (0: all).
     pub top: usize,
     /// Tree nodes to print in the text tree (0: all).
@@ -438,6 +445,15 @@ impl RunContext<'_> {
                 .filter(|&n| self.filter.accepts(self.chain, self.tree, n))
                 .count()
         }
+    }
+
+    /// The component event in words: "brake Normal → Minor Brake Fault".
+    pub fn component_event(&self, e: &crate::importance::ComponentEvent) -> String {
+        let c = &self.model.space.components[e.component];
+        format!(
+            "{} {} → {}",
+            c.label, c.values[e.from as usize], c.values[e.to as usize]
+        )
     }
 
     /// The mission time in the scenario's unit.

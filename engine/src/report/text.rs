@@ -10,12 +10,22 @@ use super::{
     ranked_sequences,
 };
 use crate::bpa::ROOT;
+use crate::importance::ImportanceTable;
 use crate::model::human_bytes;
+use crate::uncertainty::Uncertainty;
 
 pub fn run(ctx: &RunContext<'_>) -> String {
     let mut out = String::new();
     summary(ctx, &mut out);
     out.push('\n');
+    if let Some(table) = ctx.importance {
+        importance(ctx, table, &mut out);
+        out.push('\n');
+    }
+    if let Some(u) = ctx.uncertainty {
+        uncertainty(ctx, u, &mut out);
+        out.push('\n');
+    }
     tree(ctx, &mut out);
     out.push('\n');
     sequences(ctx, &mut out);
@@ -87,6 +97,83 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
     if let Some(stop) = &t.stop {
         let _ = writeln!(out, "WARNING    {stop}");
     }
+}
+
+/// The importance table: one row per component event.
+fn importance(ctx: &RunContext<'_>, table: &ImportanceTable, out: &mut String) {
+    let mission = format!("{} {}", fmt_time(ctx.mission_time()), ctx.time_unit());
+    let _ = writeln!(
+        out,
+        "Importance of each component event for P({} within {mission}) = {}",
+        ctx.event_name(),
+        fmt_probability(table.risk)
+    );
+    let _ = writeln!(
+        out,
+        "  R0: the event impossible (its probability 0); R1: the event certain (whenever possible, it happens at the next step)"
+    );
+    let names: Vec<String> = table
+        .events
+        .iter()
+        .map(|i| ctx.component_event(&i.event))
+        .collect();
+    let width = names
+        .iter()
+        .map(|n| n.chars().count())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let _ = writeln!(
+        out,
+        "  {:<width$}  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}",
+        "event", "FV", "RAW", "RRW", "Birnbaum", "R0", "R1"
+    );
+    let opt = |x: Option<f64>| x.map_or("-".to_string(), fmt_probability);
+    for (i, name) in table.events.iter().zip(&names) {
+        let _ = writeln!(
+            out,
+            "  {name:<width$}  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}  {:>10}",
+            opt(i.fussell_vesely),
+            opt(i.raw),
+            opt(i.rrw),
+            fmt_probability(i.birnbaum),
+            fmt_probability(i.impossible),
+            fmt_probability(i.certain),
+        );
+    }
+    if table.events.is_empty() {
+        let _ = writeln!(out, "  (no component can change state)");
+    }
+}
+
+/// The sampled uncertainty of P(TE by T); the sequences' bands are on their own lines.
+fn uncertainty(ctx: &RunContext<'_>, u: &Uncertainty, out: &mut String) {
+    let mission = format!("{} {}", fmt_time(ctx.mission_time()), ctx.time_unit());
+    let q = &u.top_event;
+    let _ = writeln!(
+        out,
+        "Uncertainty of the failure data: {} samples of {} uncertain entries (seed {}{})",
+        u.samples,
+        u.entries,
+        u.seed,
+        if u.redrawn > 0 {
+            format!(
+                "; {} draws taken again for leaving a row invalid",
+                u.redrawn
+            )
+        } else {
+            String::new()
+        }
+    );
+    let _ = writeln!(
+        out,
+        "  P({} within {mission}): mean {}, 5% {}, median {}, 95% {}",
+        ctx.event_name(),
+        fmt_probability(q.mean),
+        fmt_probability(q.p05),
+        fmt_probability(q.p50),
+        fmt_probability(q.p95)
+    );
 }
 
 fn tree(ctx: &RunContext<'_>, out: &mut String) {
@@ -205,6 +292,19 @@ pub fn sequence(ctx: &RunContext<'_>, s: &SequenceView, out: &mut String) {
         s.steps.len(),
         if s.steps.len() == 1 { "" } else { "s" }
     );
+    if let Some(q) = ctx
+        .uncertainty
+        .and_then(|u| u.sequences.get(s.rank.wrapping_sub(1)))
+    {
+        let _ = writeln!(
+            out,
+            "     weight sampled: mean {}, 5% {}, median {}, 95% {}",
+            fmt_probability(q.mean),
+            fmt_probability(q.p05),
+            fmt_probability(q.p50),
+            fmt_probability(q.p95)
+        );
+    }
     let dt = ctx.model.dt_in_unit();
     for (i, step) in s.steps.iter().enumerate() {
         let ranges: Vec<String> = step

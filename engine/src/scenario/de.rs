@@ -111,21 +111,43 @@ impl<'de> Deserialize<'de> for Real {
     }
 }
 
-/// An entry of a per-step matrix: a probability, or `"rest"`, which stands for one minus the
-/// other entries of its row (the paper's "≈ 1" on the diagonal).
+/// An entry of a per-step or rate matrix: a number; `"rest"`, which stands for one minus the
+/// other entries of its row (per-step matrices only: the paper's "≈ 1" on the diagonal); or a
+/// table with the value and its uncertainty, `{ value = 2e-7, error_factor = 3 }` (lognormal,
+/// the value its median) or `{ value = 2e-7, bounds = [1e-7, 4e-7] }` (log-uniform).
 #[derive(Debug, Clone, PartialEq)]
 pub enum MatrixEntry {
     Value(Real),
     Rest,
+    Uncertain { value: Real, spread: Spread },
+}
+
+/// How an uncertain entry's value is spread, as written.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Spread {
+    /// Lognormal with the value as its median and `error_factor = p95 / p50`.
+    ErrorFactor(Real),
+    /// Log-uniform between the bounds.
+    Bounds(Vec<Real>),
+}
+
+impl MatrixEntry {
+    /// The entry's value, `None` for `"rest"`.
+    pub fn value(&self) -> Option<f64> {
+        match self {
+            MatrixEntry::Value(r) | MatrixEntry::Uncertain { value: r, .. } => Some(r.value),
+            MatrixEntry::Rest => None,
+        }
+    }
 }
 
 impl<'de> Deserialize<'de> for MatrixEntry {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         struct V;
-        impl Visitor<'_> for V {
+        impl<'de> Visitor<'de> for V {
             type Value = MatrixEntry;
             fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("a probability, or \"rest\" for one minus the rest of the row")
+                f.write_str("a probability, \"rest\" for one minus the rest of the row, or { value = …, error_factor = … }")
             }
             fn visit_i64<E: de::Error>(self, v: i64) -> Result<MatrixEntry, E> {
                 Ok(MatrixEntry::Value(Real::new(v as f64)))
@@ -145,6 +167,41 @@ impl<'de> Deserialize<'de> for MatrixEntry {
                     value,
                     text: Some(v.to_string()),
                 }))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<MatrixEntry, A::Error> {
+                let (mut value, mut error_factor, mut bounds) = (None, None, None);
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "value" => value = Some(map.next_value::<Real>()?),
+                        "error_factor" => error_factor = Some(map.next_value::<Real>()?),
+                        "bounds" => bounds = Some(map.next_value::<Vec<Real>>()?),
+                        other => {
+                            return Err(de::Error::custom(format!(
+                                "unknown key `{other}` in an uncertain entry (valid: `value`, `error_factor`, `bounds`)"
+                            )));
+                        }
+                    }
+                }
+                let Some(value) = value else {
+                    return Err(de::Error::custom(
+                        "an uncertain entry needs `value`, e.g. { value = 2e-7, error_factor = 3 }",
+                    ));
+                };
+                let spread = match (error_factor, bounds) {
+                    (Some(f), None) => Spread::ErrorFactor(f),
+                    (None, Some(b)) => Spread::Bounds(b),
+                    (Some(_), Some(_)) => {
+                        return Err(de::Error::custom(
+                            "give `error_factor` (lognormal) or `bounds` (log-uniform), not both",
+                        ));
+                    }
+                    (None, None) => {
+                        return Err(de::Error::custom(
+                            "an uncertain entry needs `error_factor` (lognormal, e.g. 3) or `bounds` (log-uniform, e.g. [1e-7, 4e-7])",
+                        ));
+                    }
+                };
+                Ok(MatrixEntry::Uncertain { value, spread })
             }
         }
         d.deserialize_any(V)

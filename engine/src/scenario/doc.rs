@@ -51,7 +51,7 @@ pub struct ComponentDoc {
     pub label: Option<String>,
     pub states: Vec<String>,
     pub per_step: Option<Vec<Vec<MatrixEntry>>>,
-    pub rates: Option<Vec<Vec<Real>>>,
+    pub rates: Option<Vec<Vec<MatrixEntry>>>,
     pub rate_unit: Option<String>,
 }
 

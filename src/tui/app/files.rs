@@ -102,6 +102,8 @@ impl App {
             weights: &analysis.weights,
             rank: ccmt_engine::report::Rank::Weight,
             filter: &ccmt_engine::report::SequenceFilter::default(),
+            importance: None,
+            uncertainty: None,
             top: 0,
             tree_nodes: 0,
         };
