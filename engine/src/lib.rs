@@ -11,11 +11,12 @@
 //! Layers, each importing only those above it in this list: `format`, `space`, `random`,
 //! `fsutil`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`; `report`,
+//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`; `report`,
 //! `export`, `synthetic`; `jobs`.
 
 pub mod bpa;
 pub mod components;
+pub mod confirm;
 pub mod export;
 pub mod format;
 pub mod fsutil;

@@ -117,6 +117,33 @@ pub struct RunArgs {
     /// Leave out the importance measures of the component events.
     #[arg(long)]
     pub no_importance: bool,
+    #[command(flatten)]
+    pub confirm: ConfirmArgs,
+}
+
+/// Confirmation by the continuous system (`run` and `forward`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ConfirmArgs {
+    /// Confirm the listed sequences (or the forward curve) by RUNS simulations of the
+    /// continuous system: from the first cell of each sequence, and from the initial state.
+    #[arg(long, value_name = "RUNS")]
+    pub confirm: Option<u64>,
+    /// Failure bias of the runs from the initial state (default: about half a component change
+    /// per run over the mission).
+    #[arg(long, value_name = "F")]
+    pub confirm_bias: Option<f64>,
+    /// A chain figure within this factor of the interval is confirmed; above it, an artifact.
+    #[arg(long, value_name = "F", default_value_t = 3.0)]
+    pub confirm_factor: f64,
+    /// Fewer hits leave a check inconclusive.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub confirm_min_hits: u64,
+    /// Warn when artifacts carry more than this share of the confirmed weight.
+    #[arg(long, value_name = "SHARE", default_value_t = 0.1)]
+    pub confirm_warn: f64,
+    /// Seed of the confirmation runs.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub confirm_seed: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -143,6 +170,8 @@ pub struct ForwardArgs {
     pub format: TableFormat,
     #[arg(long, short, value_name = "FILE")]
     pub output: Option<PathBuf>,
+    #[command(flatten)]
+    pub confirm: ConfirmArgs,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]

@@ -13,8 +13,8 @@ mod run;
 mod simulate;
 
 pub use args::{
-    AnalysisArgs, Cli, Command, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy, RunArgs,
-    RunFormat, TableFormat,
+    AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy,
+    RunArgs, RunFormat, TableFormat,
 };
 
 use ccmt_engine::map::Map;

@@ -3,22 +3,30 @@
 //! DOT.
 
 use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use ccmt_engine::importance::{self, ImportanceError};
+use ccmt_engine::markov::Chain;
 use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation};
-use ccmt_engine::report::{self, Rank, RunContext, SequenceFilter};
+use ccmt_engine::montecarlo::Start;
+use ccmt_engine::report::{self, Confirmed, Rank, RunContext, SequenceFilter};
 use ccmt_engine::uncertainty::{self, UncertaintyError, UncertaintyRequest};
+use ccmt_engine::weight::Weights;
 use ccmt_engine::weight::{self, WeightError};
 
 /// The most sequences whose weights an uncertainty run samples.
 const MAX_SAMPLED_SEQUENCES: usize = 1000;
+/// The most sequences a confirmation checks (each has runs of its own from its first cell).
+const MAX_CONFIRMED_SEQUENCES: usize = 100;
 
 use super::output::write_out;
-use super::{AnalysisArgs, Globals, RankBy, RunArgs, RunFormat, chain_of, maps, top_event_index};
+use super::{
+    AnalysisArgs, ConfirmArgs, Globals, RankBy, RunArgs, RunFormat, chain_of, maps, top_event_index,
+};
 use crate::exit::ExitError;
 use crate::interrupt::{INTERRUPTED, interrupted};
 
 pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
-    let model = model::load(&args.scenario)?;
+    let (parsed, model) = model::load_parsed(&args.scenario)?;
     let params = bpa_params(&model, &args.analysis)?;
     let mission = mission_steps(&model, args.mission_time.as_deref())?;
     let filter = sequence_filter(&model, args.with_events, &args.start_config)?;
@@ -98,6 +106,41 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     } else {
         0
     });
+    let confirmed = match args.confirm.confirm {
+        None => None,
+        Some(runs) => {
+            let nodes: Vec<u32> = report::ranked_nodes(&tree, &weights, rank)
+                .into_iter()
+                .filter(|&n| filter.accepts(&chain, &tree, n))
+                .take(if top == 0 {
+                    MAX_CONFIRMED_SEQUENCES
+                } else {
+                    top.min(MAX_CONFIRMED_SEQUENCES)
+                })
+                .collect();
+            let start = Start::from_scenario(&parsed, &model);
+            let c = &args.confirm;
+            let result = confirm_sequences(
+                &model, &chain, &tree, &weights, &nodes, &start, mission, runs, c, globals,
+            )?;
+            let listed_weights: Vec<f64> =
+                nodes.iter().map(|&n| weights.node[n as usize]).collect();
+            let share = result.artifact_share(&listed_weights);
+            Some((result, share))
+        }
+    };
+    let refine_hint = format!("ccmt refine {} -o refined.toml", args.scenario.display());
+    let confirmed = confirmed.as_ref().map(|(result, share)| Confirmed {
+        result,
+        artifact_share: *share,
+        warn_above: args.confirm.confirm_warn,
+        refine_hint: refine_hint.clone(),
+    });
+    if let Some(warning) = confirmed.as_ref().and_then(Confirmed::warning)
+        && !globals.quiet
+    {
+        eprintln!("warning: {warning}");
+    }
     let ctx = RunContext {
         model: &model,
         chain: &chain,
@@ -107,6 +150,7 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
         filter: &filter,
         importance: importance.as_ref(),
         uncertainty: uncertainty.as_ref(),
+        confirmation: confirmed.as_ref(),
         top,
         tree_nodes: args.tree_nodes,
     };
@@ -212,4 +256,69 @@ fn sequence_filter(
         filter.start_config.push((m, s));
     }
     Ok(filter)
+}
+
+/// The confirmation of `nodes` by the continuous system, with a progress line on stderr.
+#[allow(clippy::too_many_arguments)] // the parts of one run that the confirmation reads
+fn confirm_sequences(
+    model: &Model,
+    chain: &Chain<'_>,
+    tree: &ccmt_engine::bpa::Tree,
+    weights: &Weights,
+    nodes: &[u32],
+    start: &Start,
+    mission: usize,
+    runs: u64,
+    args: &ConfirmArgs,
+    globals: &Globals,
+) -> Result<ConfirmResult, ExitError> {
+    let bias = match args.confirm_bias {
+        None => confirm::default_bias(model, mission),
+        Some(f) if f.is_finite() && f > 0.0 => f,
+        Some(f) => {
+            return Err(ExitError::Input(format!(
+                "--confirm-bias {f} must be a number > 0 (1: plain sampling)"
+            )));
+        }
+    };
+    let request = ConfirmRequest {
+        runs,
+        seed: args.confirm_seed,
+        bias,
+        factor: args.confirm_factor,
+        min_hits: args.confirm_min_hits,
+        mission_steps: mission,
+        nodes,
+        missed: 10,
+        start,
+    };
+    let bar = globals.progress.then(|| {
+        let bar = indicatif::ProgressBar::new(runs * (nodes.len() as u64 + 1));
+        bar.set_message("confirming by the continuous system");
+        bar
+    });
+    let progress = |done: u64, _all: u64| {
+        if let Some(bar) = &bar {
+            bar.set_position(done);
+        }
+    };
+    let result = confirm::confirm(
+        model,
+        chain,
+        tree,
+        weights,
+        &request,
+        Some(&INTERRUPTED),
+        Some(&progress),
+    );
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    result.map_err(|e| match e {
+        ConfirmError::Cancelled => ExitError::Interrupted,
+        ConfirmError::NoRuns | ConfirmError::Factor(_) => {
+            ExitError::Input(format!("--confirm: {e}"))
+        }
+        e => ExitError::Failure(e.to_string()),
+    })
 }

@@ -34,10 +34,17 @@ use crate::topevent::TopEvent;
 
 /// Reads, parses and checks a scenario file into a model.
 pub fn load(path: &Path) -> Result<Model, ScenarioError> {
+    load_parsed(path).map(|(_, model)| model)
+}
+
+/// Reads, parses and checks a scenario file: the document (for what only it says, such as
+/// the exact initial point) and the model.
+pub fn load_parsed(path: &Path) -> Result<(ParsedScenario, Model), ScenarioError> {
     let text = crate::scenario::read_text(path)?;
     let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let parsed = crate::scenario::parse(&path.display().to_string(), &text, &base)?;
-    Model::from_parsed(&parsed)
+    let model = Model::from_parsed(&parsed)?;
+    Ok((parsed, model))
 }
 
 /// How a component's matrix was given, for reports and for rebuilding it from other values.

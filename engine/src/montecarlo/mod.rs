@@ -225,12 +225,54 @@ impl<'a> Classifier<'a> {
     }
 }
 
+/// Watches the runs of `simulate_observed`: each run's state at every step boundary it
+/// reaches unabsorbed (after the boundary's component changes, as the chain classifies a cell),
+/// and how it ended. One observer sees the runs of one block, in run order.
+pub trait RunObserver {
+    /// Run `run` starts.
+    fn start(&mut self, run: u64);
+    /// The run is at boundary `k` (time `k·dt`) in this state, outside every Top Event and
+    /// sink.
+    fn boundary(&mut self, k: usize, state: &[f64], modes: &[u32], components: &[u32]);
+    /// The run was absorbed at boundary `step` into the Top Events `events` (bits) or a sink,
+    /// with this likelihood-ratio weight; or was not absorbed within the horizon (`None`).
+    fn end(&mut self, absorbed: Option<Absorbed>);
+}
+
+/// How an observed run was absorbed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Absorbed {
+    pub step: usize,
+    /// Bit `t`: in Top Event `t`.
+    pub events: u32,
+    pub weight: f64,
+}
+
+/// An observer that watches nothing.
+struct Unobserved;
+
+impl RunObserver for Unobserved {
+    fn start(&mut self, _run: u64) {}
+    fn boundary(&mut self, _k: usize, _state: &[f64], _modes: &[u32], _components: &[u32]) {}
+    fn end(&mut self, _absorbed: Option<Absorbed>) {}
+}
+
 /// Samples `runs` trajectories and estimates the probability of each Top Event and sink by
 /// each step boundary.
 pub fn simulate(
     request: &SimulationRequest<'_>,
     control: &SimulationControl<'_>,
 ) -> Result<Simulation, SimulationError> {
+    simulate_observed(request, control, || Unobserved).map(|(simulation, _)| simulation)
+}
+
+/// `simulate`, with an observer per block of runs (`observer()` makes one); the observers are
+/// returned in block order, so that what they gathered can be summed in run order.
+pub fn simulate_observed<O: RunObserver + Send>(
+    request: &SimulationRequest<'_>,
+    control: &SimulationControl<'_>,
+    observer: impl Fn() -> O + Sync,
+) -> Result<(Simulation, Vec<O>), SimulationError> {
     let model = request.model;
     if request.runs == 0 {
         return Err(SimulationError::NoRuns);
@@ -249,18 +291,26 @@ pub fn simulate(
     let blocks = request.runs.div_ceil(BLOCK);
     let done = AtomicU64::new(0);
     let cancelled = || control.cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    let outcomes: Vec<Vec<Outcome>> = (0..blocks)
+    let results: Vec<(Vec<Outcome>, O)> = (0..blocks)
         .into_par_iter()
         .map(|b| {
             let mut out = Vec::new();
+            let mut watch = observer();
             if cancelled() {
-                return out;
+                return (out, watch);
             }
             let mut classifier = Classifier::new(model);
             let first = b * BLOCK;
             let last = (first + BLOCK).min(request.runs);
             for run in first..last {
-                if let Some(o) = sampler.run(run, &mut classifier) {
+                watch.start(run);
+                let outcome = sampler.run(run, &mut classifier, &mut watch);
+                watch.end(outcome.map(|o| Absorbed {
+                    step: o.step as usize,
+                    events: o.events,
+                    weight: o.weight,
+                }));
+                if let Some(o) = outcome {
                     out.push(o);
                 }
             }
@@ -268,13 +318,14 @@ pub fn simulate(
             if let Some(progress) = control.progress {
                 progress(n);
             }
-            out
+            (out, watch)
         })
         .collect();
     if cancelled() {
         return Err(SimulationError::Cancelled);
     }
-    Ok(summarize(request, &outcomes))
+    let (outcomes, observers): (Vec<Vec<Outcome>>, Vec<O>) = results.into_iter().unzip();
+    Ok((summarize(request, &outcomes), observers))
 }
 
 struct Sampler<'a> {
@@ -284,7 +335,12 @@ struct Sampler<'a> {
 
 impl Sampler<'_> {
     /// One trajectory; `Some` when it is absorbed within the horizon.
-    fn run(&self, run: u64, classifier: &mut Classifier<'_>) -> Option<Outcome> {
+    fn run(
+        &self,
+        run: u64,
+        classifier: &mut Classifier<'_>,
+        watch: &mut dyn RunObserver,
+    ) -> Option<Outcome> {
         let request = self.request;
         let model = request.model;
         let system = model.system.as_ref();
@@ -307,6 +363,7 @@ impl Sampler<'_> {
         if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
             return Some(end(0, hit, log_weight));
         }
+        watch.boundary(0, &state, &modes, &components);
         // The absolute time of each rate component's next change, the earliest of them, and
         // the log survival ratio per second of the current states.
         let mut clock: Vec<f64> = laws
@@ -380,6 +437,7 @@ impl Sampler<'_> {
                     return Some(end(k + 1, hit, log_weight));
                 }
             }
+            watch.boundary(k + 1, &state, &modes, &components);
         }
         None
     }

@@ -67,6 +67,26 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
     if let Some(u) = ctx.uncertainty {
         fields.insert("uncertainty".into(), uncertainty(u));
     }
+    if let Some(c) = ctx.confirmation {
+        fields.insert("confirmation".into(), confirmation_summary(c));
+        let space = &ctx.model.space;
+        fields.insert(
+            "missed".into(),
+            Value::Array(
+                c.result
+                    .missed
+                    .iter()
+                    .map(|m| {
+                        json!({
+                            "cells": m.cells.iter().map(|&cell| space.describe(cell).one_based()).collect::<Vec<_>>(),
+                            "mapped": m.mapped,
+                            "estimate": check(&m.check),
+                        })
+                    })
+                    .collect(),
+            ),
+        );
+    }
     let value = Value::Object(fields);
     let Value::Object(fields) = value else {
         return JsonMap::new();
@@ -86,7 +106,15 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     for_each_ranked(ctx, |s| {
         out.write_all(if first { b"\n    " } else { b",\n    " })?;
         first = false;
-        serde_json::to_writer(&mut *out, &sequence(&s, dt, unit))?;
+        let mut v = sequence(&s, dt, unit);
+        if let (Some(c), Value::Object(m)) = (
+            ctx.confirmation
+                .and_then(|c| c.result.sequences.get(s.rank - 1)),
+            &mut v,
+        ) {
+            m.insert("confirmation".into(), confirmation(c));
+        }
+        serde_json::to_writer(&mut *out, &v)?;
         Ok(())
     })?;
     out.write_all(b"\n  ],\n  \"tree\": {\"top_event\": ")?;
@@ -154,6 +182,35 @@ fn importance(ctx: &RunContext<'_>, table: &crate::importance::ImportanceTable) 
             })
             .collect(),
     )
+}
+
+fn check(c: &crate::confirm::Check) -> Value {
+    json!({ "estimate": c.estimate, "low": c.low, "high": c.high, "hits": c.hits })
+}
+
+fn confirmation_summary(c: &super::Confirmed<'_>) -> Value {
+    let r = c.result;
+    json!({
+        "runs": r.runs,
+        "seed": r.seed,
+        "bias": r.bias,
+        "factor": r.factor,
+        "min_hits": r.min_hits,
+        "sequences": r.sequences.len(),
+        "top_event": check(&r.top_event),
+        "artifact_share": c.artifact_share,
+        "warning": c.warning(),
+    })
+}
+
+/// A sequence's confirmation.
+pub fn confirmation(c: &crate::confirm::Confirmation) -> Value {
+    json!({
+        "conditional": check(&c.conditional),
+        "unconditional": check(&c.unconditional),
+        "ratio": c.ratio,
+        "verdict": c.verdict.name(),
+    })
 }
 
 fn quantiles(q: &crate::uncertainty::Quantiles) -> Value {

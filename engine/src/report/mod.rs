@@ -15,6 +15,7 @@ pub mod text;
 pub use crate::format::{fmt_number, fmt_probability, fmt_time};
 
 use crate::bpa::{ROOT, Tree};
+use crate::confirm::ConfirmResult;
 use crate::importance::ImportanceTable;
 use crate::markov::Chain;
 use crate::space::{Cell, CellSpace, RegionKind};
@@ -409,6 +410,31 @@ pub fn children(tree: &Tree, node: u32) -> std::ops::Range<usize> {
     }
 }
 
+/// A confirmation with what a report says about it.
+pub struct Confirmed<'a> {
+    pub result: &'a ConfirmResult,
+    /// The share of the confirmed sequences' weight carried by artifacts.
+    pub artifact_share: f64,
+    /// Above this share the report warns.
+    pub warn_above: f64,
+    /// The command that refines the partition, for the warning.
+    pub refine_hint: String,
+}
+
+impl Confirmed<'_> {
+    /// The one-line warning, when the artifacts carry more than `warn_above` of the weight.
+    pub fn warning(&self) -> Option<String> {
+        (self.artifact_share > self.warn_above).then(|| {
+            format!(
+                "sequences judged artifacts of the discretization by the continuous system carry {:.1}% of the confirmed sequences' weight (more than {:.0}%): the partition is too coarse where they live; refine it with `{}`",
+                100.0 * self.artifact_share,
+                100.0 * self.warn_above,
+                self.refine_hint
+            )
+        })
+    }
+}
+
 /// What every rendering of a BPA run needs.
 pub struct RunContext<'a> {
     pub model: &'a crate::model::Model,
@@ -422,6 +448,9 @@ pub struct RunContext<'a> {
     /// The sampled uncertainty of the failure data, when asked for; its sequences are the
     /// first listed ones, in the report's order.
     pub uncertainty: Option<&'a Uncertainty>,
+    /// The confirmation by the continuous system, when asked for; its sequences are the first
+    /// listed ones, in the report's order.
+    pub confirmation: Option<&'a Confirmed<'a>>,
     /// Ranked sequences to list (0: all).
     pub top: usize,
     /// Tree nodes to print in the text tree (0: all).

@@ -6,7 +6,7 @@
 use std::fmt::Write;
 
 use super::{
-    Rank, RunContext, SequenceView, children, fmt_probability, fmt_range, fmt_time,
+    Rank, RunContext, SequenceView, children, fmt_number, fmt_probability, fmt_range, fmt_time,
     ranked_sequences,
 };
 use crate::bpa::ROOT;
@@ -96,6 +96,30 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
     );
     if let Some(stop) = &t.stop {
         let _ = writeln!(out, "WARNING    {stop}");
+    }
+    if let Some(c) = ctx.confirmation {
+        let r = c.result;
+        let e = &r.top_event;
+        let _ = writeln!(
+            out,
+            "Confirmed  by {} runs of the continuous system (seed {}, failure bias {}), factor {}, at least {} hits: P({} within {} {}) = {} [{}, {}] ({} hits) against the chain's {}",
+            r.runs,
+            r.seed,
+            fmt_number(r.bias),
+            fmt_number(r.factor),
+            r.min_hits,
+            ctx.event_name(),
+            fmt_time(ctx.mission_time()),
+            ctx.time_unit(),
+            fmt_probability(e.estimate),
+            fmt_probability(e.low),
+            fmt_probability(e.high),
+            e.hits,
+            fmt_probability(w.exact),
+        );
+        if let Some(warning) = c.warning() {
+            let _ = writeln!(out, "WARNING    {warning}");
+        }
     }
 }
 
@@ -269,6 +293,37 @@ fn sequences(ctx: &RunContext<'_>, out: &mut String) {
             listed - list.len()
         );
     }
+    if let Some(c) = ctx.confirmation
+        && !c.result.missed.is_empty()
+    {
+        let space = &ctx.model.space;
+        let _ = writeln!(
+            out,
+            "\nEntry sequences of the continuous system that the tree does not hold (largest weight first)"
+        );
+        for m in &c.result.missed {
+            let cells: Vec<String> = m
+                .cells
+                .iter()
+                .map(|&cell| space.vector(cell).to_string())
+                .collect();
+            let _ = writeln!(
+                out,
+                "  weight {} [{}, {}] ({} hits)  {} → {}{}",
+                fmt_probability(m.check.estimate),
+                fmt_probability(m.check.low),
+                fmt_probability(m.check.high),
+                m.check.hits,
+                cells.join(" → "),
+                ctx.event_name(),
+                if m.mapped {
+                    ""
+                } else {
+                    "  (a cell the map never reached)"
+                }
+            );
+        }
+    }
 }
 
 /// One ranked sequence, each cell on its own line with its time, ranges and states.
@@ -292,6 +347,27 @@ pub fn sequence(ctx: &RunContext<'_>, s: &SequenceView, out: &mut String) {
         s.steps.len(),
         if s.steps.len() == 1 { "" } else { "s" }
     );
+    if let Some(c) = ctx
+        .confirmation
+        .and_then(|c| c.result.sequences.get(s.rank.wrapping_sub(1)))
+    {
+        let show = |k: &crate::confirm::Check| {
+            format!(
+                "{} [{}, {}] ({} hits)",
+                fmt_probability(k.estimate),
+                fmt_probability(k.low),
+                fmt_probability(k.high),
+                k.hits
+            )
+        };
+        let _ = writeln!(
+            out,
+            "     {}: path given the first cell {}; weight from the initial state {}",
+            c.verdict.name(),
+            show(&c.conditional),
+            show(&c.unconditional)
+        );
+    }
     if let Some(q) = ctx
         .uncertainty
         .and_then(|u| u.sequences.get(s.rank.wrapping_sub(1)))

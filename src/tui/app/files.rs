@@ -104,6 +104,7 @@ impl App {
             filter: &ccmt_engine::report::SequenceFilter::default(),
             importance: None,
             uncertainty: None,
+            confirmation: None,
             top: 0,
             tree_nodes: 0,
         };
