@@ -198,6 +198,7 @@ pub fn load_or_build_map(
         cancel: Some(&control.cancel),
         progress: Some(&report),
         max_cells: None,
+        endpoints: None,
     };
     // A map that cannot be cached is still a map; the next open builds it again.
     let (map, origin) = load_or_build(

@@ -36,6 +36,7 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
         cancel: Some(&INTERRUPTED),
         progress: Some(&report),
         max_cells: None,
+        endpoints: None,
     };
     let quiet = globals.quiet;
     let result = load_or_build(

@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
+use super::endpoints::{ChunkKey, Endpoints, Landing};
 use super::quadrature::{CellScratch, Quadrature};
 use super::{BuildRow, Extent, Map, MapStats, RegionIndex};
 use crate::components::ConfigTransitions;
@@ -73,6 +74,9 @@ pub struct BuildControl<'a> {
     pub progress: Option<&'a (dyn Fn(&MapProgress) + Sync)>,
     /// Stop with an error once more cells than this would be simulated.
     pub max_cells: Option<u64>,
+    /// End states kept from earlier builds: a cell found there is re-binned, not simulated, and
+    /// what is simulated is kept there (grid quadrature only).
+    pub endpoints: Option<&'a Endpoints>,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -381,7 +385,7 @@ fn simulate_block(
                 }
                 let cell = cells[c];
                 let lanes = LANES.min(samples - first);
-                let arrivals = simulate_chunk(req, w, counters, cell, first, lanes)?;
+                let arrivals = simulate_chunk(req, control, w, counters, cell, first, lanes)?;
                 counters
                     .samples
                     .fetch_add(u64::from(lanes), Ordering::Relaxed);
@@ -413,6 +417,7 @@ fn simulate_block(
 
 fn simulate_chunk(
     req: &MapRequest<'_>,
+    control: &BuildControl<'_>,
     w: &mut Worker,
     counters: &Counters,
     cell: Cell,
@@ -424,16 +429,46 @@ fn simulate_chunk(
     req.quadrature
         .fill(space, cell.region, first, &mut w.batch, &mut w.scratch);
     space.decode_config(cell.config, &mut w.components);
-    let start = w.batch.clone();
-    let clock = Instant::now();
-    let stepped = catch_unwind(AssertUnwindSafe(|| {
-        req.system.step_batch(req.dt, &mut w.batch, &w.components)
-    }));
-    counters
-        .step_nanos
-        .fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
-    if stepped.is_err() {
-        return Err(find_panicking_sample(req, &start, cell, first));
+    let store = control
+        .endpoints
+        .filter(|_| matches!(req.quadrature, Quadrature::Grid { .. }));
+    let key = store.map(|_| {
+        ChunkKey::new(
+            &w.scratch.lo,
+            &w.scratch.hi,
+            &w.scratch.modes,
+            cell.config.0,
+            first,
+        )
+    });
+    let stored = match (store, &key) {
+        (Some(store), Some(key)) => store.get(key),
+        _ => None,
+    };
+    if let Some(landing) = stored {
+        w.batch.state.copy_from_slice(&landing.state);
+        w.batch.modes.copy_from_slice(&landing.modes);
+    } else {
+        let start = w.batch.clone();
+        let clock = Instant::now();
+        let stepped = catch_unwind(AssertUnwindSafe(|| {
+            req.system.step_batch(req.dt, &mut w.batch, &w.components)
+        }));
+        counters
+            .step_nanos
+            .fetch_add(clock.elapsed().as_nanos() as u64, Ordering::Relaxed);
+        if stepped.is_err() {
+            return Err(find_panicking_sample(req, &start, cell, first));
+        }
+        if let (Some(store), Some(key)) = (store, key) {
+            store.insert(
+                key,
+                Landing {
+                    state: w.batch.state.clone(),
+                    modes: w.batch.modes.clone(),
+                },
+            );
+        }
     }
     w.landed.clear();
     for i in 0..lanes as usize {

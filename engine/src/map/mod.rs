@@ -7,6 +7,7 @@
 pub mod build;
 pub mod cache;
 pub mod csr;
+pub mod endpoints;
 pub mod identity;
 pub mod quadrature;
 pub mod sell;
