@@ -1,20 +1,36 @@
-//! The cell space on random partitions: every cell's id, vector and position round-trip;
-//! values on a boundary land in the upper cell; values at `upper` land in the upper sink.
+//! The cell space on random partitions, equal and listed: every cell's id, vector and position
+//! round-trip; values on a boundary land in the upper cell; values at `upper` land in the upper
+//! sink; binning by search over listed boundaries agrees with a count of the boundaries and, on
+//! a list equal to a uniform grid, with the grid's arithmetic.
 
 use ccmt_engine::space::{
     Cell, CellSpace, ConfigId, Discrete, Position, RegionId, RegionKind, Variable,
 };
 use proptest::prelude::*;
 
+fn uniform() -> impl Strategy<Value = Variable> {
+    (-1e3f64..1e3, 1e-3f64..1e3, 1u32..7)
+        .prop_map(|(lower, width, cells)| Variable::uniform("v", lower, lower + width, cells))
+}
+
+/// Cells whose widths differ by up to six orders of magnitude.
+fn listed() -> impl Strategy<Value = Variable> {
+    (
+        -1e3f64..1e3,
+        prop::collection::vec((1e-3f64..1.0, 0i32..4), 1..8),
+    )
+        .prop_map(|(lower, gaps)| {
+            let mut edges = vec![lower];
+            for (mantissa, exp) in gaps {
+                let last = *edges.last().unwrap();
+                edges.push(last + mantissa * 10f64.powi(exp));
+            }
+            Variable::with_boundaries("v", edges).unwrap()
+        })
+}
+
 fn variable() -> impl Strategy<Value = Variable> {
-    (-1e3f64..1e3, 1e-3f64..1e3, 1u32..7).prop_map(|(lower, width, cells)| Variable {
-        name: "v".into(),
-        label: "v".into(),
-        unit: String::new(),
-        lower,
-        upper: lower + width,
-        cells,
-    })
+    prop_oneof![uniform(), listed()]
 }
 
 fn discrete(prefix: &'static str) -> impl Strategy<Value = Discrete> {
@@ -102,19 +118,59 @@ proptest! {
             prop_assert_eq!(space.sink_by_name(&name), Some(r));
         }
     }
+
+    #[test]
+    fn search_agrees_with_counting_boundaries(v in listed(), xs in prop::collection::vec(0f64..1.0, 1..50)) {
+        let edges = v.listed_boundaries().unwrap().to_vec();
+        prop_assert_eq!(edges.len() as u32, v.cells + 1);
+        let span = v.upper - v.lower;
+        // Points spread over the bounds, every boundary and its neighbours.
+        let mut points: Vec<f64> = xs.iter().map(|&t| v.lower + t * span).collect();
+        for &b in &edges {
+            points.extend([b, b.next_down(), b.next_up()]);
+        }
+        for x in points {
+            let count = edges.iter().filter(|&&b| b <= x).count();
+            let expected = if x < v.lower {
+                Position::Below
+            } else if x >= v.upper {
+                Position::Above
+            } else {
+                Position::Cell(count as u32 - 1)
+            };
+            prop_assert_eq!(v.position(x), expected, "x = {}", x);
+            if let Position::Cell(j) = expected {
+                let (lo, hi) = v.range(j);
+                prop_assert!(lo <= x && x < hi);
+            }
+        }
+    }
+
+    #[test]
+    fn a_list_of_the_uniform_boundaries_bins_as_the_grid(grid in uniform(), xs in prop::collection::vec(-0.1f64..1.1, 1..50)) {
+        let edges: Vec<f64> = (0..=grid.cells).map(|k| grid.boundary(k)).collect();
+        let listed = Variable::with_boundaries("v", edges).unwrap();
+        prop_assert_eq!(listed.cells, grid.cells);
+        let span = grid.upper - grid.lower;
+        let mut points: Vec<f64> = xs.iter().map(|&t| grid.lower + t * span).collect();
+        for k in 0..=grid.cells {
+            let b = grid.boundary(k);
+            points.extend([b, b.next_down(), b.next_up()]);
+        }
+        for x in points {
+            prop_assert_eq!(listed.position(x), grid.position(x), "x = {}", x);
+        }
+        for j in 0..grid.cells {
+            prop_assert_eq!(listed.range(j), grid.range(j));
+            prop_assert_eq!(listed.centre(j), grid.centre(j));
+        }
+    }
 }
 
 #[test]
 fn the_paper_cell_counts() {
     // Table III: [5, 1, 1, 150, 1, 1] partitions and 3 brake states.
-    let var = |cells| Variable {
-        name: "v".into(),
-        label: "v".into(),
-        unit: String::new(),
-        lower: 0.0,
-        upper: 1.0,
-        cells,
-    };
+    let var = |cells| Variable::uniform("v", 0.0, 1.0, cells);
     let brake = Discrete {
         name: "brake".into(),
         label: "Brake State".into(),
@@ -132,14 +188,7 @@ fn the_paper_cell_counts() {
 
 #[test]
 fn overflowing_spaces_are_refused() {
-    let var = |cells| Variable {
-        name: "v".into(),
-        label: "v".into(),
-        unit: String::new(),
-        lower: 0.0,
-        upper: 1.0,
-        cells,
-    };
+    let var = |cells| Variable::uniform("v", 0.0, 1.0, cells);
     assert!(
         CellSpace::new(
             vec![var(u32::MAX), var(u32::MAX), var(u32::MAX)],

@@ -1,5 +1,6 @@
-//! The cell space of semantics §1: equal partitions of the continuous variables, controller modes
-//! and component states, the dense mixed-radix ids that number every cell, and their decoding.
+//! The cell space of semantics §1: the partitions of the continuous variables (equal cells, or
+//! cells between listed boundaries), controller modes and component states, the dense
+//! mixed-radix ids that number every cell, and their decoding.
 //!
 //! A cell is a *region* (the continuous partition plus the controller modes: what the simulator
 //! acts on) paired with a *configuration* (the component states: what the failure matrices act
@@ -7,8 +8,16 @@
 //! 0-based in memory and printed 1-based, as the paper prints them.
 
 use std::fmt;
+use std::sync::Arc;
 
-/// One continuous variable, cut into `cells` equal partitions of `[lower, upper)`.
+/// The most cells a variable with listed boundaries may have: its boundaries are held in memory
+/// (8 bytes each), where equal cells are computed.
+pub const MAX_LISTED_CELLS: u32 = 1 << 24;
+
+/// One continuous variable, cut into `cells` partitions of `[lower, upper)`: equal ones, or the
+/// cells between listed boundaries (`Variable::with_boundaries`). `lower`, `upper` and `cells`
+/// always describe the partition; build a variable with its constructors so that they agree
+/// with the boundaries.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Variable {
     /// Short name used in scenario keys (`x`, `u`).
@@ -20,8 +29,30 @@ pub struct Variable {
     pub lower: f64,
     pub upper: f64,
     pub cells: u32,
+    /// The `cells + 1` boundaries of a non-uniform partition, `lower` first and `upper` last;
+    /// `None` for equal cells, whose boundaries are computed.
+    edges: Option<Arc<[f64]>>,
 }
 
+/// Why a list of boundaries is not a partition. Indices are 0-based.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PartitionError {
+    #[error("a partition needs at least two boundaries; {0} given")]
+    TooFew(usize),
+    #[error("boundary {} is {value}; boundaries are finite numbers", index + 1)]
+    NotFinite { index: usize, value: f64 },
+    #[error(
+        "boundary {} ({value}) is not greater than boundary {index} ({previous}); boundaries increase strictly",
+        index + 1
+    )]
+    NotIncreasing {
+        index: usize,
+        previous: f64,
+        value: f64,
+    },
+    #[error("{0} cells; a variable with listed boundaries has at most {MAX_LISTED_CELLS}")]
+    TooMany(usize),
+}
 /// Where a value falls with respect to a variable's partition.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Position {
@@ -34,10 +65,62 @@ pub enum Position {
 }
 
 impl Variable {
+    /// `cells` equal partitions of `[lower, upper)`, labelled by the name and without a unit.
+    /// The caller checks `lower < upper` and `cells >= 1` (the scenario reader does).
+    pub fn uniform(name: &str, lower: f64, upper: f64, cells: u32) -> Self {
+        debug_assert!(lower < upper && cells >= 1);
+        Self {
+            name: name.to_string(),
+            label: name.to_string(),
+            unit: String::new(),
+            lower,
+            upper,
+            cells,
+            edges: None,
+        }
+    }
+
+    /// The cells between consecutive `boundaries`: at least two, finite, strictly increasing.
+    /// Kept as listed even where they happen to be equal (a list equal to a uniform grid
+    /// partitions the same way and bins by search instead of arithmetic).
+    pub fn with_boundaries(name: &str, boundaries: Vec<f64>) -> Result<Self, PartitionError> {
+        check_boundaries(&boundaries)?;
+        let n = boundaries.len();
+        Ok(Self {
+            name: name.to_string(),
+            label: name.to_string(),
+            unit: String::new(),
+            lower: boundaries[0],
+            upper: boundaries[n - 1],
+            cells: (n - 1) as u32,
+            edges: Some(boundaries.into()),
+        })
+    }
+
+    /// The same partition with a label and a unit for people.
+    pub fn labelled(mut self, label: &str, unit: &str) -> Self {
+        self.label = label.to_string();
+        self.unit = unit.to_string();
+        self
+    }
+
+    /// The listed boundaries of a non-uniform partition; `None` for equal cells.
+    pub fn listed_boundaries(&self) -> Option<&[f64]> {
+        self.edges.as_deref()
+    }
+
+    /// Whether the cells are equal (computed boundaries).
+    pub fn is_uniform(&self) -> bool {
+        self.edges.is_none()
+    }
+
     /// The `k`-th partition boundary, `0 <= k <= cells`. The end points are exactly `lower` and
     /// `upper`; binning and decoding both use these numbers, so a value equal to a printed
     /// boundary always lands in the upper cell.
     pub fn boundary(&self, k: u32) -> f64 {
+        if let Some(edges) = &self.edges {
+            return edges[k.min(self.cells) as usize];
+        }
         if k == 0 {
             self.lower
         } else if k >= self.cells {
@@ -49,8 +132,24 @@ impl Variable {
         }
     }
 
-    pub fn width(&self) -> f64 {
-        (self.upper - self.lower) / f64::from(self.cells)
+    /// The width of the equal cells; `None` when the cells are listed.
+    pub fn uniform_width(&self) -> Option<f64> {
+        self.is_uniform()
+            .then(|| (self.upper - self.lower) / f64::from(self.cells))
+    }
+
+    /// The narrowest and the widest cell (the same for equal cells).
+    pub fn width_range(&self) -> (f64, f64) {
+        match &self.edges {
+            None => {
+                let w = (self.upper - self.lower) / f64::from(self.cells);
+                (w, w)
+            }
+            Some(edges) => edges
+                .windows(2)
+                .map(|p| p[1] - p[0])
+                .fold((f64::INFINITY, 0.0), |(lo, hi), w| (lo.min(w), hi.max(w))),
+        }
     }
 
     /// The partition that holds `x` (`lower <= x < upper`), or the side it left by.
@@ -64,7 +163,14 @@ impl Variable {
         if x >= self.upper {
             return Position::Above;
         }
-        let guess = ((x - self.lower) / self.width()).floor();
+        if let Some(edges) = &self.edges {
+            // Boundaries at or below x: at least `lower`, at most every one but `upper`. A value
+            // equal to a boundary counts it, so it lands in the upper cell.
+            let at_or_below = edges.partition_point(|&b| b <= x);
+            return Position::Cell((at_or_below - 1) as u32);
+        }
+        let width = (self.upper - self.lower) / f64::from(self.cells);
+        let guess = ((x - self.lower) / width).floor();
         let mut j = if guess < 0.0 {
             0
         } else if guess >= f64::from(self.cells) {
@@ -91,6 +197,28 @@ impl Variable {
         let (lo, hi) = self.range(j);
         0.5 * (lo + hi)
     }
+}
+
+fn check_boundaries(boundaries: &[f64]) -> Result<(), PartitionError> {
+    if boundaries.len() < 2 {
+        return Err(PartitionError::TooFew(boundaries.len()));
+    }
+    if boundaries.len() - 1 > MAX_LISTED_CELLS as usize {
+        return Err(PartitionError::TooMany(boundaries.len() - 1));
+    }
+    for (index, &value) in boundaries.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(PartitionError::NotFinite { index, value });
+        }
+        if index > 0 && value <= boundaries[index - 1] {
+            return Err(PartitionError::NotIncreasing {
+                index,
+                previous: boundaries[index - 1],
+                value,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// A discrete dimension: a controller mode or a component, with named values.
@@ -551,14 +679,7 @@ mod tests {
     use super::*;
 
     fn var(name: &str, lower: f64, upper: f64, cells: u32) -> Variable {
-        Variable {
-            name: name.into(),
-            label: name.into(),
-            unit: String::new(),
-            lower,
-            upper,
-            cells,
-        }
+        Variable::uniform(name, lower, upper, cells)
     }
 
     #[test]
@@ -573,6 +694,47 @@ mod tests {
         // 0.3 / 0.1 rounds to 2.999...; the boundary 0.3 still starts cell 4 (1-based).
         assert_eq!(v.boundary(3), 0.3);
         assert_eq!(v.position(0.3), Position::Cell(3));
+    }
+
+    #[test]
+    fn listed_boundaries_bin_by_search() {
+        let v = Variable::with_boundaries("u", vec![0.0, 0.5, 4.0, 8.0, 20.0]).unwrap();
+        assert_eq!((v.lower, v.upper, v.cells), (0.0, 20.0, 4));
+        assert_eq!(v.range(1), (0.5, 4.0));
+        assert_eq!(v.centre(0), 0.25);
+        assert_eq!(v.width_range(), (0.5, 12.0));
+        assert_eq!(v.uniform_width(), None);
+        for (x, cell) in [
+            (0.0, 0),
+            (0.49, 0),
+            (0.5, 1),
+            (3.999, 1),
+            (4.0, 2),
+            (19.9, 3),
+        ] {
+            assert_eq!(v.position(x), Position::Cell(cell), "{x}");
+        }
+        assert_eq!(v.position(20.0), Position::Above);
+        assert_eq!(v.position(-0.0), Position::Cell(0));
+        assert_eq!(v.position(0.0f64.next_down()), Position::Below);
+        assert_eq!(v.position(f64::NAN), Position::Undefined);
+    }
+
+    #[test]
+    fn bad_boundary_lists_are_refused() {
+        let e = |b: Vec<f64>| Variable::with_boundaries("x", b).unwrap_err().to_string();
+        assert_eq!(
+            e(vec![1.0]),
+            "a partition needs at least two boundaries; 1 given"
+        );
+        assert_eq!(
+            e(vec![0.0, 2.0, 2.0]),
+            "boundary 3 (2) is not greater than boundary 2 (2); boundaries increase strictly"
+        );
+        assert_eq!(
+            e(vec![0.0, f64::INFINITY]),
+            "boundary 2 is inf; boundaries are finite numbers"
+        );
     }
 
     #[test]

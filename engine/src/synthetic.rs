@@ -54,14 +54,7 @@ fn random(seed: u64, stream: u64, k: u64) -> u64 {
 impl SyntheticChain {
     pub fn generate(spec: SyntheticSpec) -> Result<Self, MapError> {
         let n = spec.states.max(2);
-        let variable = Variable {
-            name: "i".into(),
-            label: "state".into(),
-            unit: String::new(),
-            lower: 0.0,
-            upper: n as f64,
-            cells: n as u32,
-        };
+        let variable = Variable::uniform("i", 0.0, n as f64, n as u32).labelled("state", "");
         let space = CellSpace::new(vec![variable], vec![], vec![]).expect("one variable fits");
         // Table position of each state: the identity, or a seeded shuffle.
         let mut order: Vec<u64> = (0..n as u64).collect();

@@ -82,14 +82,7 @@ impl System for TableSystem {
 }
 
 pub fn unit_variable(name: &str, cells: u32) -> Variable {
-    Variable {
-        name: name.into(),
-        label: name.into(),
-        unit: "m".into(),
-        lower: 0.0,
-        upper: f64::from(cells),
-        cells,
-    }
+    Variable::uniform(name, 0.0, f64::from(cells), cells).labelled(name, "m")
 }
 
 pub fn component(name: &str, states: usize) -> Discrete {

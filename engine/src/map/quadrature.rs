@@ -110,14 +110,7 @@ mod tests {
 
     #[test]
     fn grid_points_are_cell_centred() {
-        let v = Variable {
-            name: "x".into(),
-            label: "x".into(),
-            unit: String::new(),
-            lower: 0.0,
-            upper: 4.0,
-            cells: 2,
-        };
+        let v = Variable::uniform("x", 0.0, 4.0, 2);
         let space = CellSpace::new(vec![v], vec![], vec![]).unwrap();
         let q = Quadrature::Grid { points: vec![4] };
         let mut batch = SampleBatch::new(1, 0, 4);
@@ -128,14 +121,7 @@ mod tests {
 
     #[test]
     fn random_points_stay_inside_and_repeat() {
-        let v = Variable {
-            name: "x".into(),
-            label: "x".into(),
-            unit: String::new(),
-            lower: -1.0,
-            upper: 1.0,
-            cells: 3,
-        };
+        let v = Variable::uniform("x", -1.0, 1.0, 3);
         let space = CellSpace::new(vec![v], vec![], vec![]).unwrap();
         let q = Quadrature::Random {
             count: 1000,

@@ -4,6 +4,10 @@
 use super::{fmt_number, fmt_probability};
 use crate::map::{Extent, Quadrature};
 use crate::model::{MatrixSource, Model, human_bytes};
+use crate::space::Variable;
+
+/// Runs of cells of one width a non-uniform partition is described by, at most.
+const WIDTH_RUNS_SHOWN: usize = 6;
 
 /// What `ccmt check` prints: the scenario's variables, modes, components and their matrices,
 /// cell counts, the time step, the quadrature, the extent, the memory estimate, the Top Event
@@ -32,7 +36,7 @@ pub fn text(model: &Model) -> String {
             fmt_number(v.lower),
             fmt_number(v.upper),
             v.cells,
-            fmt_number(v.width())
+            cell_widths(v)
         );
     }
     for m in &s.modes {
@@ -160,4 +164,45 @@ pub fn text(model: &Model) -> String {
     );
     out.push_str("OK\n");
     out
+}
+
+/// The width of a variable's cells: one number for equal cells; for listed boundaries, each run
+/// of cells of one width (`1 to 4: [0, 440) by 4, [440, 500) by 1`).
+fn cell_widths(v: &Variable) -> String {
+    let Some(edges) = v.listed_boundaries() else {
+        let (w, _) = v.width_range();
+        return fmt_number(w);
+    };
+    // Runs of equal widths, as (start boundary, end boundary, width); widths that agree to a
+    // relative 1e-9 are one width (a sub-range's cells differ in their last bits).
+    let mut runs: Vec<(f64, f64, f64)> = Vec::new();
+    for pair in edges.windows(2) {
+        let w = pair[1] - pair[0];
+        match runs.last_mut() {
+            Some(run) if (w - run.2).abs() <= 1e-9 * run.2 => run.1 = pair[1],
+            _ => runs.push((pair[0], pair[1], w)),
+        }
+    }
+    let (narrow, wide) = v.width_range();
+    let mut shown: Vec<String> = runs
+        .iter()
+        .take(WIDTH_RUNS_SHOWN)
+        .map(|&(a, b, w)| {
+            format!(
+                "[{}, {}) by {}",
+                fmt_number(a),
+                fmt_number(b),
+                fmt_number(w)
+            )
+        })
+        .collect();
+    if runs.len() > WIDTH_RUNS_SHOWN {
+        shown.push(format!("… {} runs in all", runs.len()));
+    }
+    format!(
+        "{} to {}: {}",
+        fmt_number(narrow),
+        fmt_number(wide),
+        shown.join(", ")
+    )
 }

@@ -39,9 +39,26 @@ pub struct VariableDoc {
     pub name: String,
     pub label: Option<String>,
     pub unit: Option<String>,
+    /// Equal cells: `lower`, `upper` and `cells`, optionally refined in sub-ranges; or else
+    /// `boundaries` alone.
+    pub lower: Option<Real>,
+    pub upper: Option<Real>,
+    pub cells: Option<i64>,
+    /// Sub-ranges of the equal cells cut into cells of their own width.
+    pub refine: Option<Vec<RefineDoc>>,
+    /// Every cell boundary, `lower` first and `upper` last.
+    pub boundaries: Option<Vec<Real>>,
+}
+
+/// A sub-range `[lower, upper)` of a variable's equal cells, cut into cells of `width` (or into
+/// `cells` equal cells).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RefineDoc {
     pub lower: Real,
     pub upper: Real,
-    pub cells: i64,
+    pub width: Option<Real>,
+    pub cells: Option<i64>,
 }
 
 #[derive(Debug, Clone, Deserialize)]
