@@ -120,6 +120,54 @@ mod tests {
     }
 
     #[test]
+    fn grid_points_follow_each_cell_of_a_listed_partition() {
+        // Cells of 0.5, 3.5 and 4: the points of each are spread over its own width. Every
+        // expected value is a sum of binary fractions, so exact.
+        let u = Variable::with_boundaries("u", vec![0.0, 0.5, 4.0, 8.0]).unwrap();
+        let y = Variable::uniform("y", 0.0, 2.0, 1);
+        let space = CellSpace::new(vec![u, y], vec![], vec![]).unwrap();
+        let q = Quadrature::Grid { points: vec![4, 2] };
+        let mut batch = SampleBatch::new(2, 0, 8);
+        let mut scratch = CellScratch::new(&space);
+        let expected_u = [
+            [0.0625, 0.1875, 0.3125, 0.4375],
+            [0.9375, 1.8125, 2.6875, 3.5625],
+            [4.5, 5.5, 6.5, 7.5],
+        ];
+        for (j, want) in expected_u.iter().enumerate() {
+            q.fill(
+                &space,
+                space.region_of(&[j as u32, 0], &[]),
+                0,
+                &mut batch,
+                &mut scratch,
+            );
+            // Last variable fastest: u repeats each value for the two points of y.
+            for i in 0..8 {
+                assert_eq!(batch.get(0, i), want[i / 2], "cell {j}, point {i}");
+                assert_eq!(batch.get(1, i), [0.5, 1.5][i % 2], "cell {j}, point {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn random_points_fill_a_narrow_listed_cell() {
+        let v = Variable::with_boundaries("x", vec![-1.0, 0.001, 0.002, 1.0]).unwrap();
+        let space = CellSpace::new(vec![v], vec![], vec![]).unwrap();
+        let q = Quadrature::Random {
+            count: 1000,
+            seed: 4,
+        };
+        let mut a = SampleBatch::new(1, 0, 1000);
+        let mut scratch = CellScratch::new(&space);
+        q.fill(&space, RegionId(1), 0, &mut a, &mut scratch);
+        assert!(a.state.iter().all(|&x| (0.001..0.002).contains(&x)));
+        let mean = a.state.iter().sum::<f64>() / 1000.0;
+        // The standard error of the mean of 1000 uniform points over 0.001 is 9e-6.
+        assert!((mean - 0.0015).abs() < 5e-5, "mean {mean}");
+    }
+
+    #[test]
     fn random_points_stay_inside_and_repeat() {
         let v = Variable::uniform("x", -1.0, 1.0, 3);
         let space = CellSpace::new(vec![v], vec![], vec![]).unwrap();
