@@ -152,6 +152,8 @@ pub enum FieldKind {
     Real,
     /// A probability, stepped by decades.
     Probability,
+    /// A list typed whole as TOML (`[0, 0.5, 4, 20]`, or a list of tables); not stepped.
+    List,
 }
 
 /// One editable value of the document.
@@ -164,6 +166,9 @@ pub struct Field {
     pub kind: FieldKind,
     /// Whether a change leaves the map valid (failure probabilities, depth, truncation).
     pub live: bool,
+    /// A fixed step instead of the kind's: the end of a refined sub-range moves by one cell of
+    /// the variable's equal grid, where any other value would be refused.
+    pub step: Option<f64>,
 }
 
 /// Finds the editable fields of a scenario: the system's numbers, `dt`, each variable's bounds
@@ -201,6 +206,7 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
                     out.push(field(k.key(key), &group, key, kind, false));
                 }
             }
+            partition_fields(doc, table, &k, &group, &mut out);
         }
     }
     if let Some(comps) = item.get("components").and_then(Item::as_array_of_tables) {
@@ -340,6 +346,70 @@ fn field(key: KeyPath, group: &str, label: &str, kind: FieldKind, live: bool) ->
         label: label.to_string(),
         kind,
         live,
+        step: None,
+    }
+}
+
+/// A variable's listed or refined partition: `boundaries` as one list; `refine` as one list
+/// where it is written inline, and each sub-range's ends (stepped by one cell of the equal grid)
+/// and width or cells.
+fn partition_fields(
+    doc: &DocumentMut,
+    table: &toml_edit::Table,
+    k: &KeyPath,
+    group: &str,
+    out: &mut Vec<Field>,
+) {
+    if table.get("boundaries").is_some_and(Item::is_value) {
+        out.push(field(
+            k.key("boundaries"),
+            group,
+            "boundaries",
+            FieldKind::List,
+            false,
+        ));
+    }
+    let Some(refine) = table.get("refine") else {
+        return;
+    };
+    if refine.is_value() {
+        out.push(field(
+            k.key("refine"),
+            group,
+            "refine",
+            FieldKind::List,
+            false,
+        ));
+    }
+    let number = |key: &str| value_number(doc, &k.key(key));
+    let grid = match (number("lower"), number("upper"), number("cells")) {
+        (Some(lo), Some(hi), Some(n)) if n >= 1.0 && hi > lo => Some((hi - lo) / n),
+        _ => None,
+    };
+    let mut j = 0;
+    while let Some(entry) = refine.get(j).and_then(Item::as_table_like) {
+        let at = k.key("refine").index(j);
+        for (key, kind) in [
+            ("lower", FieldKind::Real),
+            ("upper", FieldKind::Real),
+            ("width", FieldKind::Real),
+            ("cells", FieldKind::Integer),
+        ] {
+            if entry.get(key).is_some() {
+                let mut f = field(
+                    at.key(key),
+                    group,
+                    &format!("refine[{}] {key}", j + 1),
+                    kind,
+                    false,
+                );
+                if matches!(key, "lower" | "upper") {
+                    f.step = grid;
+                }
+                out.push(f);
+            }
+        }
+        j += 1;
     }
 }
 
@@ -448,6 +518,15 @@ pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
                 .map(Value::from)
                 .map_err(|_| format!("`{t}` is not a whole number"))
         }
+        FieldKind::List => {
+            // A list as TOML; the brackets may be left out.
+            let as_list = |text: &str| text.parse::<Value>().ok().filter(Value::is_array);
+            as_list(t).or_else(|| as_list(&format!("[{t}]"))).ok_or_else(|| {
+                format!(
+                    "`{t}` is not a list; write numbers as [0, 0.5, 4, 20] or sub-ranges as [{{ lower = 440, upper = 500, width = 1 }}]"
+                )
+            })
+        }
         FieldKind::Real | FieldKind::Probability => {
             // A TOML number keeps its spelling; other forms go in as expressions.
             if let Ok(v) = t.parse::<Value>()
@@ -469,9 +548,17 @@ pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
     }
 }
 
+/// The value one step of `by` up (`up`) or down from `x`, without the noise of the sum.
+pub fn step_by(x: f64, by: f64, up: bool) -> Value {
+    let next = if up { x + by } else { x - by };
+    float_value(round_significant(next, 12))
+}
+
 /// The value one step up (`up`) or down from `x`.
 pub fn step(kind: FieldKind, x: f64, up: bool) -> Value {
     match kind {
+        // Lists are typed, not stepped; the value stays.
+        FieldKind::List => float_value(x),
         FieldKind::Integer => Value::from(x as i64 + if up { 1 } else { -1 }),
         FieldKind::Probability => {
             let next = if x <= 0.0 {

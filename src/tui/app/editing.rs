@@ -29,10 +29,20 @@ impl App {
         let Some(field) = self.selected_field().cloned() else {
             return;
         };
+        if field.kind == editor::FieldKind::List {
+            self.editor.problem = Some(format!(
+                "a list is typed, not stepped: press {} to edit it",
+                self.keymap.label(Action::Edit)
+            ));
+            return;
+        }
         let Some(x) = editor::value_number(&self.document.doc, &field.key) else {
             return;
         };
-        let value = editor::step(field.kind, x, up);
+        let value = match field.step {
+            Some(by) => editor::step_by(x, by, up),
+            None => editor::step(field.kind, x, up),
+        };
         self.accept(&field, value);
     }
 

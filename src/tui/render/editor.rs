@@ -45,7 +45,12 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             _ => doc::value_text(&app.document.doc, &field.key),
         };
         let label = format!("{live}{:<label_width$}", clip(&field.label, label_width));
-        let text = clip(&format!("{label} {value}"), width);
+        // Typing keeps the cursor's end of a long value (a list) in view.
+        let text = if editing {
+            clip_front_of_value(&label, &value, width)
+        } else {
+            clip(&format!("{label} {value}"), width)
+        };
         let style = if selected && focused(app, Focus::Editor) {
             theme.selected()
         } else if selected {
@@ -100,6 +105,18 @@ fn clip(s: &str, width: usize) -> String {
         t.push('…');
         t
     }
+}
+
+/// `label value`, the value losing its first characters (for `…`) where the line is too narrow.
+fn clip_front_of_value(label: &str, value: &str, width: usize) -> String {
+    let whole = format!("{label} {value}");
+    let room = width.saturating_sub(label.chars().count() + 2);
+    let n = value.chars().count();
+    if whole.chars().count() <= width || room == 0 {
+        return clip(&whole, width);
+    }
+    let tail: String = value.chars().skip(n - room).collect();
+    format!("{label} …{tail}")
 }
 
 fn wrap(s: &str, width: usize) -> Vec<String> {
