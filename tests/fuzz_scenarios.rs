@@ -256,7 +256,7 @@ fn key() -> impl Strategy<Value = String> {
             "modes", "probability", "bounds", "sinks", "depth", "truncation", "node_cap", "horizon", "x",
             "u", "level", "governor", "brake", "time_gap", "light_brake_clearance",
             "strong_brake_clearance", "speed_limit", "target_x", "brake_component",
-            "brake_delivery", "flow", "high", "low",
+            "brake_delivery", "flow", "high", "low", "boundaries", "refine", "width",
         ])
         .prop_map(str::to_string),
         1 => "[a-z_]{1,10}",
