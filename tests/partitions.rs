@@ -250,3 +250,77 @@ fn the_uniform_boundaries_listed_give_the_identical_map() {
         }
     }
 }
+
+#[test]
+fn a_monte_carlo_start_spreads_over_the_cells_own_bounds() {
+    use ccmt_engine::montecarlo::Start;
+    use ccmt_engine::montecarlo::stream::Stream;
+    let m = model(&drift("boundaries = [0, 1, 3, 4, 10, 12]", 1.0, "[11, 12]"));
+    let start = Start::cell(&m, cell_of(&m, 3)).unwrap();
+    let n = 10_000;
+    let mut sum = 0.0;
+    for run in 0..n {
+        let x = start.sample(&m, &mut Stream::new(5, run)).state[0];
+        assert!((4.0..10.0).contains(&x), "run {run}: {x}");
+        sum += x;
+    }
+    // Uniform over [4, 10): mean 7, standard error 6/√12/√n = 0.017.
+    let mean = sum / n as f64;
+    assert!((mean - 7.0).abs() < 0.07, "mean {mean}");
+}
+
+fn cell_of(model: &Model, j: u32) -> Cell {
+    Cell {
+        region: model.space.region_of(&[j], &[]),
+        config: ConfigId(0),
+    }
+}
+
+#[test]
+fn check_describes_unequal_cells_and_counts_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenarios/paper-baseline.toml").unwrap();
+    let refined = text.replace(
+        "upper = 600\ncells = 150\n",
+        "upper = 600\ncells = 150\nrefine = [{ lower = 440, upper = 500, width = 1 }]\n",
+    );
+    let standstill = text.replace(
+        "lower = 0\nupper = 20\ncells = 5\n",
+        "boundaries = [0, 0.5, 4, 8, 12, 16, 20]\n",
+    );
+    // (scenario, the line of the variable, cells of the whole space, the Top Event's x cells)
+    let cases = [
+        (
+            refined,
+            // 110 cells of 4 m below 440 m, 60 of 1 m, 25 of 4 m from 500 m.
+            "x-Pos            [0, 600) m in 195 cells of 1 to 4: [0, 440) by 4, [440, 500) by 1, [500, 600) by 4",
+            5 * 195 * 3,
+            "cells 171..195 ([500, 600))",
+        ),
+        (
+            standstill,
+            "Fwd Vel.         [0, 20) m/s in 6 cells of 0.5 to 4: [0, 0.5) by 0.5, [0.5, 4) by 3.5, [4, 20) by 4",
+            6 * 150 * 3,
+            "cells 126..150 ([500, 600))",
+        ),
+    ];
+    for (text, line, cells, event) in cases {
+        let path = dir.path().join("s.toml");
+        std::fs::write(&path, text).unwrap();
+        let out = assert_cmd::Command::cargo_bin("ccmt")
+            .unwrap()
+            .arg("check")
+            .arg(&path)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let report = String::from_utf8(out.stdout).unwrap();
+        assert!(report.contains(line), "{report}");
+        assert!(report.contains(&format!("({cells} cells,")), "{report}");
+        assert!(
+            report.contains(&format!("Cells        {cells} regular cells")),
+            "{report}"
+        );
+        assert!(report.contains(event), "{report}");
+    }
+}

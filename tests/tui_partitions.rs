@@ -319,3 +319,38 @@ fn a_bad_list_is_refused_with_the_words_of_the_command_line() {
         assert!(app.shutdown(Duration::from_secs(5)));
     }
 }
+
+#[test]
+fn the_grid_draws_listed_cells_with_their_bounds() {
+    use ccmt::tui::render::{self, Theme};
+    use ratatui::Terminal;
+    use ratatui::backend::TestBackend;
+    let dir = tempfile::tempdir().unwrap();
+    let path = drift_with(dir.path(), "boundaries = [0, 1, 5, 8, 10]\n");
+    let (mut app, rx) = open(&path);
+    settle(&mut app, &rx);
+    app.handle(key(KeyCode::Char('2')));
+    let mut terminal = Terminal::new(TestBackend::new(120, 36)).unwrap();
+    terminal
+        .draw(|f| render::draw(f, &mut app, Theme { color: false }))
+        .unwrap();
+    let buffer = terminal.backend().buffer().clone();
+    let lines: Vec<String> = (0..buffer.area.height)
+        .map(|y| {
+            (0..buffer.area.width)
+                .map(|x| buffer[(x, y)].symbol().to_string())
+                .collect::<String>()
+        })
+        .collect();
+    let screen = lines.join("\n");
+    assert!(screen.contains("Cell grid · Position across"), "{screen}");
+    // The axis runs from the first boundary to the last, whatever the widths between.
+    assert!(
+        lines.iter().any(|l| {
+            let t = l.trim_start_matches(|c| c != '║');
+            t.starts_with("║         0 ") && t.contains(" 10║")
+        }),
+        "no axis from 0 to 10: {screen}"
+    );
+    assert!(app.shutdown(Duration::from_secs(5)));
+}
