@@ -2,13 +2,18 @@
 //! tracking, vehicle following, light brake, strong brake) over the clearance to a stationary
 //! target, a speed or gap law per state, feed-forward brake force, and LQR lane keeping.
 //!
-//! Every decision is a function of the continuous state alone, so the controller needs no
-//! modes in the cell vector (the paper's cells have 7 integers: 6 variables and the brake).
-//! The clearance `c = target_x − x` only shrinks while the car moves forward, so the state
-//! machine never chatters and needs no hysteresis.
+//! Every decision is a function of the continuous state alone (the clearance `c = target_x − x`
+//! and the forward speed `u`), so the controller needs no modes in the cell vector (the
+//! paper's cells have 7 integers: 6 variables and the brake) and keeps no hidden state. The
+//! braking thresholds are fixed distances or time gaps times `u` (`threshold.rs`). With fixed
+//! distances the mode only moves on (the clearance only shrinks while the car moves forward);
+//! with time gaps a threshold shrinks as the car slows, so a slow car can leave a braking mode
+//! for vehicle following again: still a function of the state, and no hysteresis is needed
+//! for the chain to be Markov.
 
 use super::lqr::{GainSchedule, LqrWeights};
 use super::params::GRAVITY;
+use super::threshold::Threshold;
 use super::vehicle::{Input, PSI, R, State, U, V, Vehicle, X, Y};
 
 /// The states of the finite state machine.
@@ -18,9 +23,11 @@ pub enum Mode {
     LaneTracking,
     /// Target within sensor range: constant-time-gap following.
     Following,
-    /// Clearance below the desired clearance: brake at the light deceleration.
+    /// Clearance below the light-brake threshold (the paper's desired clearance): brake at the
+    /// light deceleration.
     LightBrake,
-    /// Clearance below the strong-brake clearance: brake at the strong deceleration.
+    /// Clearance below the strong-brake threshold (the paper's half of it): brake at the
+    /// strong deceleration.
     StrongBrake,
 }
 
@@ -90,10 +97,11 @@ pub struct ControllerParams {
     pub target_x: f64,
     /// Desired time gap of vehicle following, s.
     pub time_gap: f64,
-    /// Light brake below this clearance, m (the paper's desired clearance).
-    pub light_brake_clearance: f64,
-    /// Strong brake below this clearance, m (the paper's half of it).
-    pub strong_brake_clearance: f64,
+    /// Light brake below this clearance (the paper's desired clearance): a distance, or a time
+    /// gap times the forward speed.
+    pub light_brake: Threshold,
+    /// Strong brake below this clearance (the paper's half of it).
+    pub strong_brake: Threshold,
     /// m/s², positive
     pub light_brake_decel: f64,
     /// m/s², positive
@@ -109,8 +117,8 @@ impl ControllerParams {
             sensor_range: 100.0,
             target_x: 500.0,
             time_gap: 1.3,
-            light_brake_clearance: 20.0,
-            strong_brake_clearance: 10.0,
+            light_brake: Threshold::Distance(20.0),
+            strong_brake: Threshold::Distance(10.0),
             light_brake_decel: 0.3 * GRAVITY,
             strong_brake_decel: 0.8 * GRAVITY,
             tuning: Tuning::DEFAULT,
@@ -121,9 +129,19 @@ impl ControllerParams {
     pub fn paper_modified() -> Self {
         Self {
             time_gap: 2.0,
-            light_brake_clearance: 30.0,
-            strong_brake_clearance: 15.0,
+            light_brake: Threshold::Distance(30.0),
+            strong_brake: Threshold::Distance(15.0),
             ..Self::paper_baseline()
+        }
+    }
+
+    /// A design with the paper's rule read as time gaps: light brake below `time_gap × u`,
+    /// strong brake below half of it.
+    pub fn with_time_gap_thresholds(self) -> Self {
+        Self {
+            light_brake: Threshold::TimeGap(self.time_gap),
+            strong_brake: Threshold::TimeGap(self.time_gap / 2.0),
+            ..self
         }
     }
 }
@@ -164,13 +182,13 @@ impl Controller {
         })
     }
 
-    /// The state machine: which mode the rules choose at clearance `c`.
+    /// The state machine: which mode the rules choose at forward speed `u` and clearance `c`.
     #[inline]
-    pub fn mode_at(&self, clearance: f64) -> Mode {
+    pub fn mode_at(&self, u: f64, clearance: f64) -> Mode {
         let p = &self.params;
-        if clearance < p.strong_brake_clearance {
+        if clearance < p.strong_brake.at(u) {
             Mode::StrongBrake
-        } else if clearance < p.light_brake_clearance {
+        } else if clearance < p.light_brake.at(u) {
             Mode::LightBrake
         } else if clearance <= p.sensor_range {
             Mode::Following
@@ -206,7 +224,7 @@ impl Controller {
     pub fn decide(&self, vehicle: &Vehicle, x: &State, delivery: f64) -> Decision {
         let u = x[U];
         let clearance = self.params.target_x - x[X];
-        let mode = self.mode_at(clearance);
+        let mode = self.mode_at(u, clearance);
         let accel = self.accel(mode, u, clearance);
         let (traction, brake) = longitudinal_forces(vehicle, accel, u, delivery);
         // On the lane centre, heading straight, the lane keeper has nothing to correct.

@@ -9,6 +9,7 @@ pub mod controller;
 pub mod lqr;
 pub mod params;
 pub mod rk4;
+pub mod threshold;
 pub mod tire;
 pub mod vehicle;
 
@@ -18,8 +19,10 @@ use self::controller::{Controller, ControllerParams, Mode, Tuning};
 use self::lqr::LqrWeights;
 use self::params::{GRAVITY, VehicleParams};
 use self::rk4::{Substeps, rk4_step};
+use self::threshold::{Brake, GapText, SpeedRange, Threshold};
 use self::vehicle::{Input, R, State, U, V, Vehicle};
 use super::{System, SystemContext, parse_params};
+use crate::format::fmt_time;
 use crate::scenario::de::Real;
 use crate::scenario::source::{KeyPath, Problem};
 
@@ -52,10 +55,14 @@ struct AgvDoc {
     target_x: Real,
     /// s
     time_gap: Real,
-    /// m
-    light_brake_clearance: Real,
-    /// m
-    strong_brake_clearance: Real,
+    /// m; or `light_brake_gap`
+    light_brake_clearance: Option<Real>,
+    /// s (threshold = gap × forward speed); or `light_brake_clearance`
+    light_brake_gap: Option<GapText>,
+    /// m; or `strong_brake_gap`
+    strong_brake_clearance: Option<Real>,
+    /// s; or `strong_brake_clearance`
+    strong_brake_gap: Option<GapText>,
     /// g
     light_brake_g: Real,
     /// g
@@ -168,7 +175,15 @@ impl Agv {
         })?;
         let vehicle = VehicleParams::for_scenario(doc.vehicle.as_deref(), ctx.base_dir)?;
         let brake = brake_model(&doc, ctx, &base)?;
-        let controller = controller_params(&doc, &base)?;
+        let speed = &ctx.variables[order[0]];
+        let speed_range = SpeedRange {
+            upper: speed.upper,
+            key: KeyPath::root()
+                .key("variables")
+                .index(order[0])
+                .key("upper"),
+        };
+        let controller = controller_params(&doc, &base, &speed_range)?;
         let agv = Self::new(vehicle, controller, brake, step_value).map_err(|m| {
             Problem::new(
                 base.key("tuning"),
@@ -326,7 +341,11 @@ fn brake_model(
     })
 }
 
-fn controller_params(doc: &AgvDoc, base: &KeyPath) -> Result<ControllerParams, Problem> {
+fn controller_params(
+    doc: &AgvDoc,
+    base: &KeyPath,
+    speeds: &SpeedRange,
+) -> Result<ControllerParams, Problem> {
     let positive = |r: &Real, key: KeyPath, what: &str| -> Result<f64, Problem> {
         if r.value.is_finite() && r.value > 0.0 {
             Ok(r.value)
@@ -411,32 +430,39 @@ fn controller_params(doc: &AgvDoc, base: &KeyPath) -> Result<ControllerParams, P
             )?,
         },
     };
+    let speed_limit = positive(&doc.speed_limit, base.key("speed_limit"), "the speed limit")?;
+    let sensor_range = positive(
+        &doc.sensor_range,
+        base.key("sensor_range"),
+        "the sensor range",
+    )?;
+    if !doc.target_x.value.is_finite() {
+        return Err(Problem::new(
+            base.key("target_x"),
+            "must be a finite number",
+        ));
+    }
+    let time_gap = positive(&doc.time_gap, base.key("time_gap"), "the time gap")?;
+    let light = threshold::read(
+        Brake::Light,
+        doc.light_brake_clearance.as_ref(),
+        doc.light_brake_gap.as_ref(),
+        time_gap,
+    )?;
+    let strong = threshold::read(
+        Brake::Strong,
+        doc.strong_brake_clearance.as_ref(),
+        doc.strong_brake_gap.as_ref(),
+        time_gap,
+    )?;
+    threshold::check(&light, &strong, sensor_range, speeds)?;
     let p = ControllerParams {
-        speed_limit: positive(&doc.speed_limit, base.key("speed_limit"), "the speed limit")?,
-        sensor_range: positive(
-            &doc.sensor_range,
-            base.key("sensor_range"),
-            "the sensor range",
-        )?,
-        target_x: if doc.target_x.value.is_finite() {
-            doc.target_x.value
-        } else {
-            return Err(Problem::new(
-                base.key("target_x"),
-                "must be a finite number",
-            ));
-        },
-        time_gap: positive(&doc.time_gap, base.key("time_gap"), "the time gap")?,
-        light_brake_clearance: positive(
-            &doc.light_brake_clearance,
-            base.key("light_brake_clearance"),
-            "the light-brake clearance",
-        )?,
-        strong_brake_clearance: positive(
-            &doc.strong_brake_clearance,
-            base.key("strong_brake_clearance"),
-            "the strong-brake clearance",
-        )?,
+        speed_limit,
+        sensor_range,
+        target_x: doc.target_x.value,
+        time_gap,
+        light_brake: light.0,
+        strong_brake: strong.0,
         light_brake_decel: positive(
             &doc.light_brake_g,
             base.key("light_brake_g"),
@@ -449,24 +475,6 @@ fn controller_params(doc: &AgvDoc, base: &KeyPath) -> Result<ControllerParams, P
         )? * GRAVITY,
         tuning,
     };
-    if p.strong_brake_clearance >= p.light_brake_clearance {
-        return Err(Problem::new(
-            base.key("strong_brake_clearance"),
-            format!(
-                "the strong-brake clearance ({} m) must be below the light-brake clearance ({} m)",
-                p.strong_brake_clearance, p.light_brake_clearance
-            ),
-        ));
-    }
-    if p.light_brake_clearance > p.sensor_range {
-        return Err(Problem::new(
-            base.key("light_brake_clearance"),
-            format!(
-                "the light-brake clearance ({} m) lies beyond the sensor range ({} m): the car could not see the target it brakes for",
-                p.light_brake_clearance, p.sensor_range
-            ),
-        ));
-    }
     if p.strong_brake_decel < p.light_brake_decel {
         return Err(Problem::new(
             base.key("strong_brake_g"),
@@ -518,11 +526,26 @@ impl System for Agv {
         let mut out = vec![
             ("Controller mode".to_string(), d.mode.name().to_string()),
             ("Clearance".to_string(), format!("{:.2} m", d.clearance)),
-            (
-                "Acceleration asked".to_string(),
-                format!("{:.3} m/s² ({:.3} g)", d.accel, d.accel / GRAVITY),
-            ),
         ];
+        // A time-gap threshold depends on the speed: show where it lies in this state.
+        let p = &self.controller.params;
+        for (what, threshold) in [("Light", p.light_brake), ("Strong", p.strong_brake)] {
+            if let Threshold::TimeGap(gap) = threshold {
+                out.push((
+                    format!("{what}-brake clearance"),
+                    format!(
+                        "{:.2} m ({} s × {:.2} m/s)",
+                        threshold.at(x[U]),
+                        fmt_time(gap),
+                        x[U]
+                    ),
+                ));
+            }
+        }
+        out.push((
+            "Acceleration asked".to_string(),
+            format!("{:.3} m/s² ({:.3} g)", d.accel, d.accel / GRAVITY),
+        ));
         if d.input.brake > 0.0 || d.accel < 0.0 {
             out.push((
                 "Brake force delivered".to_string(),
@@ -551,5 +574,5 @@ impl System for Agv {
 pub fn mode_of(agv: &Agv, state: &[f64]) -> Mode {
     let x = agv.order.map(|i| state[i]);
     agv.controller
-        .mode_at(agv.controller.params.target_x - x[vehicle::X])
+        .mode_at(x[U], agv.controller.params.target_x - x[vehicle::X])
 }
