@@ -11,7 +11,7 @@
 //! Layers, each importing only those above it in this list: `format`, `space`, `random`,
 //! `fsutil`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`; `report`,
+//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
 //! `export`, `synthetic`; `jobs`.
 
 pub mod bpa;
@@ -27,6 +27,7 @@ pub mod markov;
 pub mod model;
 pub mod montecarlo;
 pub mod random;
+pub mod refine;
 pub mod report;
 pub mod scenario;
 pub mod space;

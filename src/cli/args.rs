@@ -73,6 +73,10 @@ pub enum Command {
     /// Monte Carlo of the continuous system: the probability of each Top Event by time, with
     /// 95 % intervals, to check the chain against.
     Simulate(super::simulate::SimulateArgs),
+    /// Split the cells where the weight of the Top Event lives, round after round, until
+    /// P(Top Event within the mission time) and the best sequences' weights converge; write the
+    /// refined scenario.
+    Refine(RefineArgs),
 }
 
 /// The arguments of `ccmt run`.
@@ -150,6 +154,45 @@ pub struct ConfirmArgs {
 pub enum RankBy {
     Weight,
     Path,
+}
+
+/// The arguments of `ccmt refine`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RefineArgs {
+    pub scenario: PathBuf,
+    /// Where the refined scenario is written (atomically).
+    #[arg(long, short, value_name = "FILE")]
+    pub output: PathBuf,
+    /// Mission time of P(Top Event within T) and of the weights: whole steps or a time with its
+    /// unit (default: the scenario's).
+    #[arg(long, value_name = "T")]
+    pub mission_time: Option<String>,
+    /// Converged when P(TE within T) and the best weights change by less than this, relative.
+    #[arg(long, value_name = "X", default_value_t = 0.05)]
+    pub tolerance: f64,
+    /// How many of the best sequences' weights must converge.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub compare: usize,
+    /// Split the fewest partitions of a variable that carry this share of its weight.
+    #[arg(long, value_name = "SHARE", default_value_t = 0.9)]
+    pub share: f64,
+    /// Never split a cell below this fraction of the variable's narrowest original cell.
+    #[arg(long, value_name = "FRACTION", default_value_t = 1.0 / 16.0)]
+    pub least_width: f64,
+    /// The variables that may be split (names, comma-separated; default: those with more than
+    /// one cell).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub variables: Option<Vec<String>>,
+    #[arg(long, value_name = "N", default_value_t = 8)]
+    pub max_rounds: usize,
+    /// Cells the refined space may have (regions × configurations).
+    #[arg(long, value_name = "N", default_value_t = 2_000_000)]
+    pub max_cells: u64,
+    /// Seconds after which no new round starts.
+    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    pub max_seconds: f64,
+    #[arg(long, value_enum, default_value_t = MapFormat::Text)]
+    pub format: MapFormat,
 }
 
 /// The arguments of `ccmt forward`.

@@ -9,12 +9,13 @@ mod export;
 mod forward;
 mod maps;
 mod output;
+mod refine;
 mod run;
 mod simulate;
 
 pub use args::{
     AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy,
-    RunArgs, RunFormat, TableFormat,
+    RefineArgs, RunArgs, RunFormat, TableFormat,
 };
 
 use ccmt_engine::map::Map;
@@ -69,6 +70,7 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
             write_out(None, &mut |w| w.write_all(text.as_bytes()))
         }
         Command::Run(args) => run::execute(args, globals),
+        Command::Refine(args) => refine::execute(args, globals),
         Command::Export {
             scenario,
             format,

@@ -25,7 +25,11 @@ pub struct ChunkKey {
 impl ChunkKey {
     pub fn new(lo: &[f64], hi: &[f64], modes: &[u32], config: u32, first: u32) -> Self {
         Self {
-            bounds: lo.iter().zip(hi).map(|(a, b)| (a.to_bits(), b.to_bits())).collect(),
+            bounds: lo
+                .iter()
+                .zip(hi)
+                .map(|(a, b)| (a.to_bits(), b.to_bits()))
+                .collect(),
             modes: modes.to_vec(),
             config,
             first,
@@ -81,7 +85,11 @@ impl Endpoints {
         self.chunks.lock().map_or(0, |c| {
             c.iter()
                 .map(|(k, v)| {
-                    k.bounds.len() * 16 + k.modes.len() * 4 + v.state.len() * 8 + v.modes.len() * 4 + 64
+                    k.bounds.len() * 16
+                        + k.modes.len() * 4
+                        + v.state.len() * 8
+                        + v.modes.len() * 4
+                        + 64
                 })
                 .sum()
         })

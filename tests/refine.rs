@@ -1,0 +1,197 @@
+//! `ccmt refine` end to end: the answer of a coarse partition refined until it converges,
+//! against answers that do not come from the chain (a closed form for the drift cart, the
+//! continuous system's Monte Carlo for the paper's car), the refined scenario written with its
+//! comments, and the cells re-binned rather than simulated again giving the very map a fresh
+//! build gives.
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn refine(args: &[&str]) -> (Option<i32>, Value, String) {
+    let out = Command::cargo_bin("ccmt")
+        .unwrap()
+        .args(["--no-cache", "refine"])
+        .args(args)
+        .args(["--format", "json"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout).to_string();
+    let value = serde_json::from_str(&stdout).unwrap_or_else(|e| panic!("{e}: {stdout}"));
+    (
+        out.status.code(),
+        value,
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+/// P(Top Event within the mission) of a scenario, by `ccmt run`.
+fn p_top_event(path: &std::path::Path, mission: &str) -> f64 {
+    let out = Command::cargo_bin("ccmt")
+        .unwrap()
+        .args(["--no-cache", "run"])
+        .arg(path)
+        .args([
+            "--format",
+            "json",
+            "--top",
+            "1",
+            "--no-importance",
+            "--mission-time",
+            mission,
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    v["coverage"]["exact"].as_f64().unwrap()
+}
+
+/// P(end of track within 10 s) of the drift cart at 0.6 m/s from x = 0.2: 0.6, 1.2 or 2.4 m a
+/// step under a Nominal, Degraded or Failed governor, the end of the track at [8, 10), off the
+/// track beyond 10; enumerated over the governor's histories.
+fn cart_closed_form() -> f64 {
+    let h = [
+        [1.0 - 1.1e-3, 1e-3, 1e-4],
+        [0.0, 1.0 - 1e-3, 1e-3],
+        [0.0, 0.0, 1.0],
+    ];
+    let speed = [0.6, 1.2, 2.4];
+    fn go(x: f64, n: usize, k: usize, p: f64, h: &[[f64; 3]; 3], speed: &[f64; 3]) -> f64 {
+        if k == 10 {
+            return 0.0;
+        }
+        let x = x + speed[n];
+        if x >= 10.0 {
+            return 0.0;
+        }
+        if x >= 8.0 {
+            return p;
+        }
+        (0..3)
+            .filter(|&m| h[n][m] > 0.0)
+            .map(|m| go(x, m, k + 1, p * h[n][m], h, speed))
+            .sum()
+    }
+    go(0.2, 0, 0, 1.0, &h, &speed)
+}
+
+#[test]
+fn refining_the_drift_cart_approaches_its_closed_form() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string("scenarios/drift-analytic.toml")
+        .unwrap()
+        .replace("velocity = { x = 0.5 }", "velocity = { x = 0.6 }");
+    let coarse = dir.path().join("cart.toml");
+    std::fs::write(&coarse, &text).unwrap();
+    let out = dir.path().join("cart-refined.toml");
+    let exact = cart_closed_form();
+    let before = p_top_event(&coarse, "10");
+    assert!(
+        before > 5.0 * exact,
+        "the coarse chain is far off: {before} vs {exact}"
+    );
+    let (code, v, stderr) = refine(&[
+        coarse.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--mission-time",
+        "10",
+        "--least-width",
+        "0.01",
+        "--max-rounds",
+        "9",
+    ]);
+    let rounds = v["rounds"].as_array().unwrap();
+    let last = rounds.last().unwrap();
+    let after = last["p_top_event"].as_f64().unwrap();
+    assert!(
+        after < 1.5 * exact && after > exact / 1.5,
+        "refined {after} vs closed form {exact} (coarse {before}): {v}"
+    );
+    // Later rounds re-bin the cells they keep: fewer simulated than mapped.
+    assert!(
+        rounds[1..]
+            .iter()
+            .any(|r| r["cells_simulated"].as_u64() < r["cells_mapped"].as_u64()),
+        "{v}"
+    );
+    // Stopped by the rounds or converged: either way the scenario is written, and a fresh
+    // build of it (no re-binning) gives the last round's figure exactly.
+    if v["converged"] == false {
+        assert_eq!(code, Some(1), "{stderr}");
+        assert!(
+            stderr.contains("the refined scenario of the last round is written"),
+            "{stderr}"
+        );
+    } else {
+        assert_eq!(code, Some(0));
+    }
+    let written = std::fs::read_to_string(&out).unwrap();
+    assert!(written.contains("boundaries = ["), "{written}");
+    assert!(
+        written.contains("# An analytic scenario"),
+        "the comments are kept"
+    );
+    assert_eq!(p_top_event(&out, "10"), after);
+}
+
+#[test]
+fn a_spent_budget_says_so_and_still_writes_the_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r.toml");
+    let (code, v, stderr) = refine(&[
+        "scenarios/drift-analytic.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--max-rounds",
+        "1",
+    ]);
+    assert_eq!(code, Some(1), "{stderr}");
+    assert_eq!(v["converged"], false);
+    assert!(v["ending"].as_str().unwrap().contains("rounds"), "{v}");
+    assert!(out.exists());
+}
+
+/// The paper's 1.3 s design, refined from its 4 m/s × 4 m cells for P(Collision within 40 s).
+/// The continuous car's own figure is 8.66e-6, 95 % interval [8.38e-6, 8.95e-6]: 40 000
+/// trajectories of the vehicle model with failure bias 1e4, `ccmt simulate
+/// scenarios/paper-baseline.toml --runs 40000 --bias 1e4 --horizon 40` (docs/validation.md).
+/// The coarse chain is off by three orders of magnitude; the refined one must end within a
+/// factor 1.5 of it.
+#[test]
+fn refining_the_paper_baseline_meets_the_continuous_car() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("baseline-refined.toml");
+    let (code, v, stderr) = refine(&[
+        "scenarios/paper-baseline.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--mission-time",
+        "40 s",
+    ]);
+    let rounds = v["rounds"].as_array().unwrap();
+    let first = rounds[0]["p_top_event"].as_f64().unwrap();
+    let last = rounds.last().unwrap()["p_top_event"].as_f64().unwrap();
+    let continuous = 8.66e-6;
+    assert!(first > 100.0 * continuous, "{first}");
+    assert!(
+        last < 1.5 * continuous && last > continuous / 1.5,
+        "refined {last} against the continuous car's {continuous}: {v}"
+    );
+    assert!(code == Some(0) || code == Some(1), "{stderr}");
+    let check = Command::cargo_bin("ccmt")
+        .unwrap()
+        .arg("check")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        check.status.success(),
+        "{}",
+        String::from_utf8_lossy(&check.stderr)
+    );
+}
