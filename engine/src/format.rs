@@ -28,7 +28,8 @@ pub fn fmt_probability(p: f64) -> String {
     }
 }
 
-/// Formats a bound: integers without a fraction, others with up to 6 significant digits.
+/// Formats a bound: integers without a fraction, others with up to six decimals (trailing zeros
+/// dropped).
 pub fn fmt_number(x: f64) -> String {
     if x == x.trunc() && x.abs() < 1e15 {
         return format!("{}", x as i64);
