@@ -25,7 +25,7 @@ fn big_tree_app() -> App {
     let (tx, rx) = mpsc::channel();
     let mut app = App::new(doc, model, Keymap::default_keys(), tx);
     let deadline = Instant::now() + Duration::from_secs(120);
-    while app.analysis.is_none() || app.busy() {
+    while app.results.is_none() || app.busy() {
         if let Ok(e) = rx.recv_timeout(Duration::from_millis(50)) {
             app.handle(e);
         } else {
@@ -38,7 +38,7 @@ fn big_tree_app() -> App {
 
 fn frames(c: &mut Criterion) {
     let mut app = big_tree_app();
-    let nodes = app.analysis.as_ref().unwrap().tree.nodes.len();
+    let nodes = app.analysis().unwrap().tree.nodes.len();
     eprintln!("tree of {nodes} nodes");
     let mut terminal = Terminal::new(TestBackend::new(160, 48)).unwrap();
     let theme = Theme { color: true };
@@ -47,8 +47,8 @@ fn frames(c: &mut Criterion) {
             terminal.draw(|f| render::draw(f, &mut app, theme)).unwrap();
         })
     });
-    let analysis = app.analysis.clone().unwrap();
-    let map = app.map.clone().unwrap();
+    let analysis = app.analysis().cloned().unwrap();
+    let map = app.results.as_ref().unwrap().map.clone();
     assert!(app.tree.toggle_all(&analysis.tree, &map, usize::MAX));
     app.tree.selected = app.tree.rows().len() / 2;
     eprintln!("{} visible rows", app.tree.rows().len());

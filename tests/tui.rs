@@ -123,7 +123,7 @@ fn editing_truncation_reruns_the_bpa_without_rebuilding_the_map() {
     settle(&mut app, &rx);
     let builds = app.counters;
     let samples = app.map.as_ref().unwrap().stats.samples;
-    let before = app.analysis.as_ref().unwrap().tree.nodes.len();
+    let before = app.analysis().unwrap().tree.nodes.len();
     // To the editor, last field (truncation), a decade up twice: 1e-9 → 1e-7.
     app.perform(ccmt::tui::keymap::Action::FocusPrev);
     keys(&mut app, &rx, "Gll");
@@ -136,7 +136,7 @@ fn editing_truncation_reruns_the_bpa_without_rebuilding_the_map() {
         samples,
         "the simulator did not run"
     );
-    let after = app.analysis.as_ref().unwrap().tree.nodes.len();
+    let after = app.analysis().unwrap().tree.nodes.len();
     assert!(after < before, "{after} nodes after, {before} before");
     assert!(app.analysis_is_current());
     assert!(app.document.is_dirty());
@@ -426,7 +426,7 @@ fn export_writes_the_tree() {
     assert!(csv.starts_with("rank,path_probability"));
     assert_eq!(
         csv.lines().count(),
-        1 + app.analysis.as_ref().unwrap().tree.nodes.len()
+        1 + app.analysis().unwrap().tree.nodes.len()
     );
 }
 
@@ -443,8 +443,8 @@ fn search_finds_cells_and_states() {
         app.status
     );
     let node = app.tree.selected_node().unwrap();
-    let a = app.analysis.clone().unwrap();
-    let map = app.map.clone().unwrap();
+    let a = app.analysis().cloned().unwrap();
+    let map = app.results.as_ref().unwrap().map.clone();
     let cell = map.state_cell(a.tree.nodes[node as usize].state as usize);
     assert_eq!(map.space().vector(cell).to_string(), "[3 1]");
     keys(&mut app, &rx, "/");
@@ -459,7 +459,7 @@ fn search_finds_cells_and_states() {
 fn tree_moves_parent_sibling_and_sort() {
     let (mut app, rx) = open(Path::new(DRIFT));
     settle(&mut app, &rx);
-    let a = app.analysis.clone().unwrap();
+    let a = app.analysis().cloned().unwrap();
     keys(&mut app, &rx, "l");
     let first = app.tree.selected_node().unwrap();
     keys(&mut app, &rx, "l");
@@ -729,7 +729,7 @@ fn a_simulator_panic_fails_the_job_keeps_the_explorer_up_and_caches_nothing() {
     );
     settle(&mut app, &rx);
     assert_eq!(app.status, "the map build failed");
-    assert!(app.map.is_none() && app.analysis.is_none());
+    assert!(app.map.is_none() && app.results.is_none());
     let Some(Popup::Message { text, .. }) = &app.popup else {
         panic!("no message: {:?}", app.popup);
     };
@@ -798,7 +798,7 @@ fn a_failure_rate_written_as_an_expression_is_an_editable_live_field() {
 fn the_chart_horizon_is_a_live_field() {
     let (mut app, rx) = open(Path::new("scenarios/holdup-tank.toml"));
     settle(&mut app, &rx);
-    let steps = |app: &App| ccmt::tui::app::curve(app.analysis.as_ref().unwrap()).len();
+    let steps = |app: &App| ccmt::tui::app::curve(app.analysis().unwrap()).len();
     assert_eq!(
         steps(&app),
         6001,

@@ -16,6 +16,7 @@ pub enum Context {
     Editor,
     Tree,
     Grid,
+    Chart,
     /// Help and messages over the panes. No global key applies there.
     Popup,
     /// A yes-or-no question over the panes.
@@ -25,11 +26,12 @@ pub enum Context {
 }
 
 impl Context {
-    pub const ALL: [Context; 7] = [
+    pub const ALL: [Context; 8] = [
         Context::Global,
         Context::Editor,
         Context::Tree,
         Context::Grid,
+        Context::Chart,
         Context::Popup,
         Context::Confirm,
         Context::Input,
@@ -41,6 +43,7 @@ impl Context {
             Context::Editor => "editor",
             Context::Tree => "tree",
             Context::Grid => "grid",
+            Context::Chart => "chart",
             Context::Popup => "popup",
             Context::Confirm => "confirm",
             Context::Input => "input",
@@ -53,6 +56,7 @@ impl Context {
             Context::Editor => "Scenario editor",
             Context::Tree => "Sequence tree",
             Context::Grid => "Cell grid",
+            Context::Chart => "Chart",
             Context::Popup => "Help and messages",
             Context::Confirm => "Questions",
             Context::Input => "Typing a value or an answer",
@@ -105,6 +109,8 @@ actions! {
     Save => "save", Global, "save the scenario";
     Open => "open", Global, "open another scenario";
     Export => "export", Global, "export the tree (.json, .csv, .dot)";
+    PinReference => "pin_reference", Global, "pin the results as the reference; again: unpin";
+    NextEvent => "next_event", Global, "analyse the next Top Event";
     ViewTree => "view_tree", Global, "show the sequence tree";
     ViewGrid => "view_grid", Global, "show the cell grid";
     ViewChart => "view_chart", Global, "show P(Top Event by step k)";
@@ -137,6 +143,14 @@ actions! {
     XAxis => "x_axis", Grid, "next variable across";
     YAxis => "y_axis", Grid, "next variable down";
     ConfigFilter => "config_filter", Grid, "show one configuration, or all";
+    ZoomIn => "zoom_in", Grid, "zoom in across, around the middle";
+    ZoomOut => "zoom_out", Grid, "zoom out";
+    PanLeft => "pan_left", Grid, "move the zoomed window left";
+    PanRight => "pan_right", Grid, "move the zoomed window right";
+    CursorLeft => "cursor_left", Chart, "move the cursor a step back";
+    CursorRight => "cursor_right", Chart, "move the cursor a step on";
+    CursorStart => "cursor_start", Chart, "the cursor to step 0";
+    CursorEnd => "cursor_end", Chart, "the cursor to the last step";
     Yes => "yes", Confirm, "answer yes";
     No => "no", Confirm, "answer no";
     Close => "close", Popup, "close help or a message";

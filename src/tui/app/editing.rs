@@ -140,6 +140,7 @@ impl App {
     pub(super) fn on_model_changed(&mut self, model: Model) {
         self.set_model(model);
         self.fields = editor::fields(&self.document.doc, &self.model);
+        self.edits = super::edits::edits(&self.document, &self.fields);
         self.editor.selected = self
             .editor
             .selected
@@ -171,8 +172,9 @@ impl App {
 
     /// Makes `model` the current one, with its identity and analysis key computed once here.
     pub(super) fn set_model(&mut self, model: Model) {
+        self.event = self.event.min(model.top_events.len().saturating_sub(1));
         self.model_identity = model.map_identity();
-        self.model_key = AnalysisKey::of(&model, &self.model_identity);
+        self.model_key = AnalysisKey::of(&model, &self.model_identity, self.event);
         self.model = Arc::new(model);
     }
 }

@@ -39,7 +39,10 @@ impl App {
 
     pub(super) fn write(&mut self, path: &Path) {
         match self.document.save_to(path) {
-            Ok(()) => self.status = format!("saved {}", path.display()),
+            Ok(()) => {
+                self.edits.clear();
+                self.status = format!("saved {}", path.display());
+            }
             Err(e) => {
                 self.popup = Some(Popup::Message {
                     title: "Save failed".into(),
@@ -59,9 +62,9 @@ impl App {
                 self.document = document;
                 self.map = None;
                 self.map_identity = None;
-                self.analysis = None;
-                self.analysis_key = None;
-                self.previous_curve = None;
+                self.results = None;
+                self.edits.clear();
+                self.event = 0;
                 self.tree = TreeView::default();
                 self.editor = EditorState::default();
                 self.grid = default_axes(&model);
@@ -80,23 +83,21 @@ impl App {
     }
 
     pub(super) fn export(&mut self, path: &Path) {
-        let (Some(analysis), Some(map)) = (self.analysis.clone(), self.map.clone()) else {
+        let Some(results) = self.results.clone() else {
             self.status = "no tree to export yet".into();
             return;
         };
-        let chain = match ccmt_engine::markov::Chain::new(
-            &map,
-            &self.model.transitions,
-            &self.model.top_events,
-        ) {
-            Ok(c) => c,
-            Err(e) => {
-                self.status = e.to_string();
-                return;
-            }
-        };
+        let (analysis, map, model) = (&results.analysis, &results.map, &results.model);
+        let chain =
+            match ccmt_engine::markov::Chain::new(map, &model.transitions, &model.top_events) {
+                Ok(c) => c,
+                Err(e) => {
+                    self.status = e.to_string();
+                    return;
+                }
+            };
         let ctx = ccmt_engine::report::RunContext {
-            model: &self.model,
+            model,
             chain: &chain,
             tree: &analysis.tree,
             weights: &analysis.weights,

@@ -6,7 +6,7 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use super::{App, AppEvent, Popup, curve};
+use super::{App, AppEvent, Popup, Results};
 use ccmt_engine::bpa::BpaParams;
 use ccmt_engine::components::StepMatrix;
 use ccmt_engine::jobs::{self, Analysis, AnalysisError, Job, JobKind};
@@ -25,22 +25,22 @@ pub struct AnalysisKey {
 }
 
 impl AnalysisKey {
-    pub fn of(model: &Model, identity: &MapIdentity) -> Self {
+    pub fn of(model: &Model, identity: &MapIdentity, event: usize) -> Self {
         Self {
             map: identity.clone(),
             matrices: model.components.iter().map(|c| c.matrix.clone()).collect(),
-            params: params_of(model),
+            params: params_of(model, event),
             horizon: model.analysis.horizon,
             mission_steps: model.analysis.mission_steps,
         }
     }
 }
 
-/// The BPA settings of a model.
-fn params_of(model: &Model) -> BpaParams {
+/// The BPA settings of a model for its Top Event `event`.
+fn params_of(model: &Model, event: usize) -> BpaParams {
     let a = model.analysis;
     BpaParams {
-        event: 0,
+        event,
         depth: a.depth,
         truncation: a.truncation,
         node_cap: a.node_cap,
@@ -50,7 +50,7 @@ fn params_of(model: &Model) -> BpaParams {
 impl App {
     /// The BPA settings of the current model.
     pub fn params(&self) -> BpaParams {
-        params_of(&self.model)
+        params_of(&self.model, self.event)
     }
 
     pub fn map_is_current(&self) -> bool {
@@ -58,7 +58,14 @@ impl App {
     }
 
     pub fn analysis_is_current(&self) -> bool {
-        self.analysis.is_some() && self.analysis_key.as_ref() == Some(&self.model_key)
+        self.results
+            .as_ref()
+            .is_some_and(|r| r.key == self.model_key)
+    }
+
+    /// The analysis on screen (current or stale).
+    pub fn analysis(&self) -> Option<&Arc<Analysis>> {
+        self.results.as_ref().map(|r| &r.analysis)
     }
 
     pub fn busy(&self) -> bool {
@@ -123,15 +130,13 @@ impl App {
         let model = Arc::clone(&self.model);
         let params = self.params();
         let key = self.model_key.clone();
+        let label = self.design_label();
         let tx = self.tx.clone();
         let job = Job::spawn(JobKind::Analysis, move |id, control| {
             let horizon = model.analysis.horizon;
-            let result = jobs::analyse(&model, &map, params, horizon, control);
-            let _ = tx.send(AppEvent::AnalysisDone {
-                job: id,
-                key,
-                result,
-            });
+            let result = jobs::analyse(&model, &map, params, horizon, control)
+                .map(|analysis| Results::new(analysis, map, model, key, label));
+            let _ = tx.send(AppEvent::AnalysisDone { job: id, result });
         });
         self.latest_analysis_job = job.id;
         self.jobs.push(job);
@@ -172,25 +177,15 @@ impl App {
         }
     }
 
-    pub(super) fn on_analysis_done(
-        &mut self,
-        job: u64,
-        key: AnalysisKey,
-        result: Result<Analysis, AnalysisError>,
-    ) {
+    pub(super) fn on_analysis_done(&mut self, job: u64, result: Result<Results, AnalysisError>) {
         if job != self.latest_analysis_job {
             return;
         }
         match result {
-            Ok(analysis) => {
-                if let Some(old) = &self.analysis {
-                    self.previous_curve = Some(curve(old));
-                }
+            Ok(results) => {
+                let analysis = Arc::clone(&results.analysis);
                 let n = analysis.tree.nodes.len();
-                let analysis = Arc::new(analysis);
-                if let Some(map) = &self.map {
-                    self.tree.reset(&analysis.tree, map);
-                }
+                self.tree.reset(&analysis.tree, &results.map);
                 self.status = match &analysis.tree.stop {
                     None => format!(
                         "BPA: {n} sequences, coverage {:.4}%",
@@ -198,8 +193,7 @@ impl App {
                     ),
                     Some(stop) => format!("BPA: {n} sequences; {stop}"),
                 };
-                self.analysis = Some(analysis);
-                self.analysis_key = Some(key);
+                self.results = Some(results);
             }
             Err(AnalysisError::Cancelled) => self.status = "analysis cancelled".into(),
             Err(e) => {

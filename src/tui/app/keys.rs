@@ -145,7 +145,15 @@ impl App {
                 };
             }
             Search => self.prompt("Search cells (vector or state name)", "", PromptFor::Search),
-            XAxis | YAxis => self.next_axis(action == XAxis),
+            XAxis | YAxis => {
+                self.next_axis(action == XAxis);
+                self.grid.zoom = 1;
+                self.grid.first = 0;
+            }
+            ZoomIn | ZoomOut | PanLeft | PanRight => self.zoom_grid(action),
+            CursorLeft | CursorRight | CursorStart | CursorEnd => self.move_chart_cursor(action),
+            PinReference => self.pin_reference(),
+            NextEvent => self.next_event(),
             ConfigFilter => {
                 let n = self.model.space.configs();
                 self.grid.config = match self.grid.config {
@@ -160,10 +168,10 @@ impl App {
 
     pub(super) fn tree_action(&mut self, action: Action) {
         use Action::*;
-        let (Some(analysis), Some(map)) = (self.analysis.clone(), self.map.clone()) else {
+        let Some(results) = self.results.clone() else {
             return;
         };
-        let tree = &analysis.tree;
+        let (tree, map) = (&results.analysis.tree, &results.map);
         let page = self.tree_height.max(1) as isize;
         match action {
             TreeUp => self.tree.move_by(-1),
@@ -172,21 +180,21 @@ impl App {
             TreeBottom => self.tree.bottom(),
             TreePageUp => self.tree.move_by(-page),
             TreePageDown => self.tree.move_by(page),
-            Expand => self.tree.expand(tree, &map),
-            Collapse => self.tree.collapse(tree, &map),
-            Toggle => self.tree.toggle(tree, &map),
-            ToggleAll => self.status = toggle_all_status(&mut self.tree, tree, &map),
+            Expand => self.tree.expand(tree, map),
+            Collapse => self.tree.collapse(tree, map),
+            Toggle => self.tree.toggle(tree, map),
+            ToggleAll => self.status = toggle_all_status(&mut self.tree, tree, map),
             Parent => self.tree.parent(tree),
-            NextSibling => self.tree.sibling(tree, &map, true),
-            PrevSibling => self.tree.sibling(tree, &map, false),
-            NextMatch => self.tree.next_match(tree, &map, true),
-            PrevMatch => self.tree.next_match(tree, &map, false),
+            NextSibling => self.tree.sibling(tree, map, true),
+            PrevSibling => self.tree.sibling(tree, map, false),
+            NextMatch => self.tree.next_match(tree, map, true),
+            PrevMatch => self.tree.next_match(tree, map, false),
             Sort => {
                 let next = match self.tree.sort {
                     SortOrder::Probability => SortOrder::Cell,
                     SortOrder::Cell => SortOrder::Probability,
                 };
-                self.tree.set_sort(next, tree, &map);
+                self.tree.set_sort(next, tree, map);
                 self.status = format!(
                     "children sorted by {}",
                     if next == SortOrder::Cell {
@@ -199,6 +207,93 @@ impl App {
             _ => {}
         }
         self.detail_scroll = 0;
+    }
+
+    /// Zooms the grid across by halves around the window's middle, or moves the window by a
+    /// quarter of its width.
+    pub(super) fn zoom_grid(&mut self, action: Action) {
+        let cells = self.model.space.variables[self.grid.x].cells.max(1);
+        let g = &mut self.grid;
+        let width = |zoom: u32| cells.div_ceil(zoom).max(1);
+        let middle = g.first + width(g.zoom) / 2;
+        match action {
+            Action::ZoomIn if width(g.zoom) > 4 => g.zoom *= 2,
+            Action::ZoomOut if g.zoom > 1 => g.zoom /= 2,
+            Action::PanLeft => {
+                g.first = g.first.saturating_sub((width(g.zoom) / 4).max(1));
+                return;
+            }
+            Action::PanRight => {
+                g.first = (g.first + (width(g.zoom) / 4).max(1)).min(cells - width(g.zoom));
+                return;
+            }
+            _ => return,
+        }
+        let w = width(g.zoom);
+        g.first = middle.saturating_sub(w / 2).min(cells - w);
+    }
+
+    /// Moves the chart's cursor over the steps of the curve on screen.
+    pub(super) fn move_chart_cursor(&mut self, action: Action) {
+        let Some(results) = &self.results else {
+            return;
+        };
+        let last = results.figures.curve.len().saturating_sub(1);
+        let at = self.chart_cursor.unwrap_or(last).min(last);
+        let to = match action {
+            Action::CursorLeft => at.saturating_sub(1),
+            Action::CursorRight => (at + 1).min(last),
+            Action::CursorStart => 0,
+            _ => last,
+        };
+        self.chart_cursor = (to < last).then_some(to);
+    }
+
+    /// Pins the results on screen as the reference design, or unpins the reference when the
+    /// results on screen are the pinned ones.
+    pub(super) fn pin_reference(&mut self) {
+        let Some(results) = &self.results else {
+            self.status = "no results to pin yet".into();
+            return;
+        };
+        if self
+            .reference
+            .as_ref()
+            .is_some_and(|r| r.key == results.key)
+        {
+            self.reference = None;
+            self.status = "reference unpinned".into();
+            return;
+        }
+        let label = results.label.clone();
+        self.status = format!("pinned as the reference: {label}");
+        self.reference = Some(crate::tui::app::Reference {
+            label,
+            key: results.key.clone(),
+            figures: std::sync::Arc::clone(&results.figures),
+        });
+    }
+
+    /// Analyses the model's next Top Event on the same map.
+    pub(super) fn next_event(&mut self) {
+        let n = self.model.top_events.len();
+        if n < 2 {
+            self.status = format!(
+                "the scenario has one Top Event: {}",
+                self.model.top_events[0].name
+            );
+            return;
+        }
+        self.event = (self.event + 1) % n;
+        self.model_key = super::AnalysisKey::of(&self.model, &self.model_identity, self.event);
+        self.status = format!(
+            "Top Event {} of {n}: {}",
+            self.event + 1,
+            self.model.top_events[self.event].name
+        );
+        if self.map_is_current() {
+            self.start_analysis();
+        }
     }
 
     /// Cycles the variable across, or the axis down through the other variables and the

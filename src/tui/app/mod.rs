@@ -5,13 +5,17 @@
 //! prompts and messages) and `files` (save, open, export).
 
 mod editing;
+mod edits;
 mod files;
 mod jobs;
 mod keys;
 mod popups;
+mod results;
 
+pub use edits::Edit;
 pub use jobs::AnalysisKey;
 pub use popups::{Pending, Popup, PromptFor};
+pub use results::{Figures, Reference, Results};
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -42,8 +46,7 @@ pub enum AppEvent {
     },
     AnalysisDone {
         job: u64,
-        key: AnalysisKey,
-        result: Result<Analysis, AnalysisError>,
+        result: Result<Results, AnalysisError>,
     },
     Tick,
 }
@@ -90,6 +93,10 @@ pub struct GridAxes {
     pub y: Option<usize>,
     /// `None`: every configuration together.
     pub config: Option<u32>,
+    /// Zoom across: the window shows `1 / zoom` of the variable's cells (1: all).
+    pub zoom: u32,
+    /// The first cell across in the window.
+    pub first: u32,
 }
 
 /// Counts of work started, for tests and the status line.
@@ -109,14 +116,18 @@ pub struct App {
     /// per change of the model.
     pub model_identity: MapIdentity,
     pub model_key: AnalysisKey,
+    /// The latest map built (the one the next analysis runs on).
     pub map: Option<Arc<Map>>,
     /// The identity of the model the map was built for.
     pub map_identity: Option<MapIdentity>,
-    pub analysis: Option<Arc<Analysis>>,
-    /// What the analysis was computed for.
-    pub analysis_key: Option<AnalysisKey>,
-    /// The curve of the design before the current one, for comparison.
-    pub previous_curve: Option<Vec<f64>>,
+    /// The results on screen, read through their own map and model.
+    pub results: Option<Results>,
+    /// The design pinned for comparison.
+    pub reference: Option<Reference>,
+    /// The Top Event analysed (index into the model's events).
+    pub event: usize,
+    /// The values changed since the scenario was opened or saved.
+    pub edits: Vec<Edit>,
     pub jobs: Vec<Job>,
     latest_map_job: u64,
     latest_analysis_job: u64,
@@ -130,6 +141,8 @@ pub struct App {
     pub keymap: Keymap,
     pub grid: GridAxes,
     pub detail_scroll: u16,
+    /// The chart's cursor: a step, or `None` for the last one.
+    pub chart_cursor: Option<usize>,
     pub quit: bool,
     pub counters: Counters,
     /// Rows the tree pane showed at the last draw, for page moves.
@@ -160,7 +173,7 @@ impl App {
         let fields = editor::fields(&document.doc, &model);
         let grid = default_axes(&model);
         let model_identity = model.map_identity();
-        let model_key = AnalysisKey::of(&model, &model_identity);
+        let model_key = AnalysisKey::of(&model, &model_identity, 0);
         let mut app = Self {
             document,
             model: Arc::new(model),
@@ -170,9 +183,10 @@ impl App {
             editor: EditorState::default(),
             map: None,
             map_identity: None,
-            analysis: None,
-            analysis_key: None,
-            previous_curve: None,
+            results: None,
+            reference: None,
+            event: 0,
+            edits: Vec::new(),
             jobs: Vec::new(),
             latest_map_job: 0,
             latest_analysis_job: 0,
@@ -186,6 +200,7 @@ impl App {
             keymap,
             grid,
             detail_scroll: 0,
+            chart_cursor: None,
             quit: false,
             counters: Counters::default(),
             tree_height: 20,
@@ -205,9 +220,22 @@ impl App {
                 identity,
                 result,
             } => self.on_map_done(job, identity, result),
-            AppEvent::AnalysisDone { job, key, result } => self.on_analysis_done(job, key, result),
+            AppEvent::AnalysisDone { job, result } => self.on_analysis_done(job, result),
         }
         self.jobs.retain(|j| !j.is_finished());
+    }
+
+    /// "modified: dt 0.5, …" after edits, `None` without.
+    pub fn edits_summary(&self) -> Option<String> {
+        edits::summary(&self.edits, self.document.is_dirty())
+    }
+
+    /// "drift-analytic", or "drift-analytic · modified: dt 0.5" after edits.
+    pub fn design_label(&self) -> String {
+        match self.edits_summary() {
+            Some(s) => format!("{} · {s}", self.model.name),
+            None => self.model.name.clone(),
+        }
     }
 
     /// The context whose keys apply now.
@@ -217,7 +245,7 @@ impl App {
             Focus::Main => match self.view {
                 View::Tree => Context::Tree,
                 View::Grid => Context::Grid,
-                View::Chart => Context::Global,
+                View::Chart => Context::Chart,
             },
             Focus::Detail => Context::Tree,
         }
@@ -259,5 +287,7 @@ pub(super) fn default_axes(model: &Model) -> GridAxes {
         x: order[0],
         y: order.get(1).copied().filter(|&i| vars[i].cells > 1),
         config: None,
+        zoom: 1,
+        first: 0,
     }
 }

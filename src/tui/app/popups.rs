@@ -133,11 +133,13 @@ impl App {
             }
             PromptFor::Export => self.export(Path::new(&answer)),
             PromptFor::Search => {
-                let (Some(analysis), Some(map)) = (self.analysis.clone(), self.map.clone()) else {
+                let Some(results) = self.results.clone() else {
                     self.status = "no tree to search yet".into();
                     return;
                 };
-                let n = self.tree.search(&analysis.tree, &map, &answer);
+                let n = self
+                    .tree
+                    .search(&results.analysis.tree, &results.map, &answer);
                 self.view = View::Tree;
                 self.focus = Focus::Main;
                 self.status = format!("{n} nodes match `{answer}`");

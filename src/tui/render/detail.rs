@@ -25,11 +25,11 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     if app.explain {
         inner = explain_note(frame, theme, inner, NOTE);
     }
-    let lines = match (&app.analysis, &app.map, app.tree.selected_node()) {
-        (Some(a), Some(map), Some(node)) if node != ROOT => {
-            node_lines(app, &a.tree, map, node, theme)
+    let lines = match (&app.results, app.tree.selected_node()) {
+        (Some(r), Some(node)) if node != ROOT => {
+            node_lines(&r.model, &r.analysis.tree, &r.map, node, theme)
         }
-        (Some(a), Some(_), _) => event_lines(app, &a.tree, theme),
+        (Some(r), _) => event_lines(&r.model, &r.analysis.tree, theme),
         _ => vec![Line::styled("select a node of the tree", theme.dim())],
     };
     frame.render_widget(
@@ -41,13 +41,12 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
 }
 
 fn node_lines<'a>(
-    app: &App,
+    model: &Model,
     tree: &ccmt_engine::bpa::Tree,
     map: &Map,
     node: u32,
     theme: Theme,
 ) -> Vec<Line<'a>> {
-    let model: &Model = &app.model;
     let space = map.space();
     let n = &tree.nodes[node as usize];
     let cell = map.state_cell(n.state as usize);
@@ -234,8 +233,8 @@ fn into_event(model: &Model, map: &Map, cell: Cell, event: usize) -> (u32, f64) 
     (arrivals, h_total)
 }
 
-fn event_lines<'a>(app: &App, tree: &ccmt_engine::bpa::Tree, theme: Theme) -> Vec<Line<'a>> {
-    let e = &app.model.top_events[tree.params.event];
+fn event_lines<'a>(model: &Model, tree: &ccmt_engine::bpa::Tree, theme: Theme) -> Vec<Line<'a>> {
+    let e = &model.top_events[tree.params.event];
     let mut out = vec![Line::styled(
         format!("Top Event: {}", e.name),
         theme.event(),
@@ -246,7 +245,7 @@ fn event_lines<'a>(app: &App, tree: &ccmt_engine::bpa::Tree, theme: Theme) -> Ve
         e.sink_cell_count()
     )));
     if let Some(bounds) = &e.bounds {
-        for (v, &(lo, hi)) in app.model.space.variables.iter().zip(bounds) {
+        for (v, &(lo, hi)) in model.space.variables.iter().zip(bounds) {
             if lo > v.lower || hi < v.upper {
                 out.push(Line::raw(format!(
                     "  {} in [{}, {}] {}",

@@ -31,7 +31,17 @@ pub fn glyph(p: f64) -> char {
 }
 
 pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
-    let space = &app.model.space;
+    // What the grid reads: the results with their own map and model, or, before any results,
+    // the latest map when it was built for the current model.
+    let (model, map, analysis) = match &app.results {
+        Some(r) => (&*r.model, Some(&*r.map), Some(&*r.analysis)),
+        None => (
+            &*app.model,
+            app.map.as_deref().filter(|_| app.map_is_current()),
+            None,
+        ),
+    };
+    let space = &model.space;
     let xv = &space.variables[app.grid.x];
     let yv = app.grid.y.map(|y| &space.variables[y]);
     let config = match app.grid.config {
@@ -48,7 +58,15 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         }
     };
     let down = yv.map_or("configuration", |v| v.label.as_str());
-    let title = format!(" Cell grid · {} across, {down} down · {config} ", xv.label);
+    let stale = if app.results.is_some() && !app.analysis_is_current() {
+        " · STALE: settings changed"
+    } else {
+        ""
+    };
+    let title = format!(
+        " Cell grid · {} across, {down} down · {config}{stale} ",
+        xv.label
+    );
     let block = theme.block(title, focused(app, Focus::Main));
     let mut inner = block.inner(area);
     frame.render_widget(block, area);
@@ -56,10 +74,40 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         inner = explain_note(frame, theme, inner, NOTE);
     }
     let [plot, legend] = Layout::vertical([Constraint::Min(3), Constraint::Length(2)]).areas(inner);
-    let label_width = 9u16;
+    // Rows of configurations are named by their component states; a whole number of
+    // characters for the widest name, within a third of the pane.
+    let config_name = |c: u32| -> String {
+        let states = space.config_states(ccmt_engine::space::ConfigId(c));
+        space
+            .components
+            .iter()
+            .zip(&states)
+            .map(|(comp, &s)| comp.values[s as usize].clone())
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let widest = match yv {
+        None => (0..space.configs())
+            .map(|c| config_name(c).chars().count())
+            .max(),
+        Some(v) => (0..v.cells)
+            .map(|j| {
+                ccmt_engine::report::fmt_number(v.range(j).0)
+                    .chars()
+                    .count()
+            })
+            .max(),
+    };
+    let label_chars = widest
+        .unwrap_or(8)
+        .clamp(8, (plot.width / 3).max(8) as usize);
+    let label_width = label_chars as u16 + 1;
     let cols = plot.width.saturating_sub(label_width).max(1) as usize;
     let rows = plot.height.saturating_sub(1).max(1) as usize;
     let nx = xv.cells as usize;
+    // The zoomed window across: cells x0 .. x0 + wx.
+    let wx = nx.div_ceil(app.grid.zoom.max(1) as usize).max(1).min(nx);
+    let x0 = (app.grid.first as usize).min(nx - wx);
     let ny = yv.map_or(space.configs() as usize, |v| v.cells as usize);
     // The row coordinate of a cell: its partition of the variable down, or its configuration.
     let y_of = |partitions: &[u32], config: u32| -> usize {
@@ -75,7 +123,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let mut event = vec![false; nx * ny];
     let mut path: Vec<Option<usize>> = vec![None; nx * ny];
     // The Top Event box, from its partitions (whatever the map holds).
-    let e = &app.model.top_events[0];
+    let e = &model.top_events[analysis.map_or(0, |a| a.params.event)];
     if let Some(ranges) = &e.partitions {
         let (ax, bx) = ranges[app.grid.x];
         let rows_in_event: Vec<usize> = match app.grid.y {
@@ -97,10 +145,9 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             }
         }
     }
-    if let Some(map) = &app.map {
+    if let Some(map) = map {
         let mut partitions = vec![0u32; space.variables.len()];
         let mut modes = vec![0u32; space.modes.len()];
-        let analysis = app.analysis.as_ref();
         for (region, cfg) in map.simulated_cells() {
             if app.grid.config.is_some_and(|c| c != cfg.0) {
                 continue;
@@ -151,14 +198,15 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         let ys = span(height - 1 - r, ny, height);
         let label = match yv {
             Some(v) => ccmt_engine::report::fmt_number(v.range(ys.start as u32).0),
-            None => space.vector_config(ccmt_engine::space::ConfigId(ys.start as u32)),
+            None => config_name(ys.start as u32),
         };
         let mut spans = vec![Span::styled(
-            format!("{:>8} ", clip_left(&label, 8)),
+            format!("{:>label_chars$} ", clip_left(&label, label_chars)),
             theme.dim(),
         )];
         for c in 0..width {
-            let xs = span(c, nx, width);
+            let xs = span(c, wx, width);
+            let xs = xs.start + x0..xs.end + x0;
             let mut step: Option<usize> = None;
             let mut in_event = false;
             let mut p = f64::NAN;
@@ -194,15 +242,29 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         }
         lines.push(Line::from(spans));
     }
-    let (lo, _) = xv.range(0);
-    let (_, hi) = xv.range(xv.cells - 1);
+    let (lo, _) = xv.range(x0 as u32);
+    let (_, hi) = xv.range((x0 + wx - 1) as u32);
+    let (lo, hi) = (
+        ccmt_engine::report::fmt_number(lo),
+        ccmt_engine::report::fmt_number(hi),
+    );
+    let zoom = if wx < nx {
+        format!(
+            " ({}×, cells {}–{} of {nx})",
+            app.grid.zoom,
+            x0 + 1,
+            x0 + wx
+        )
+    } else {
+        String::new()
+    };
+    let units = format!("{} {}{zoom}", xv.unit, "");
+    let middle = width.saturating_sub(lo.chars().count() + hi.chars().count());
     lines.push(Line::styled(
         format!(
-            "{:>8} {}{:>w$}",
+            "{:>label_chars$} {lo}{:^middle$}{hi}",
             "",
-            ccmt_engine::report::fmt_number(lo),
-            ccmt_engine::report::fmt_number(hi),
-            w = width.saturating_sub(ccmt_engine::report::fmt_number(lo).len())
+            clip_left(units.trim_end(), middle.saturating_sub(2)),
         ),
         theme.dim(),
     ));

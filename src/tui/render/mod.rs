@@ -168,6 +168,14 @@ fn render_header(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         Span::styled(" ccmt ", theme.title()),
         Span::raw(format!("{} · ", m.name)),
     ];
+    if app.model.top_events.len() > 1 {
+        spans.push(Span::raw(format!(
+            "Top Event {}/{}: {} · ",
+            app.event + 1,
+            app.model.top_events.len(),
+            app.model.top_events[app.event].name
+        )));
+    }
     spans.push(if app.map_is_current() {
         Span::styled("map current", theme.good())
     } else if app.map.is_some() {
@@ -178,13 +186,13 @@ fn render_header(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     spans.push(Span::raw(" · "));
     spans.push(if app.analysis_is_current() {
         Span::styled("results current", theme.good())
-    } else if app.analysis.is_some() {
+    } else if app.results.is_some() {
         Span::styled("results STALE", theme.warn())
     } else {
         Span::styled("no results", theme.dim())
     });
-    if app.document.is_dirty() {
-        spans.push(Span::styled(" · [modified]", theme.warn()));
+    if let Some(edits) = app.edits_summary() {
+        spans.push(Span::styled(format!(" · {edits}"), theme.warn()));
     }
     if app.auto_rebuild {
         spans.push(Span::styled(" · auto-rebuild", theme.dim()));
@@ -213,7 +221,8 @@ fn keybar_actions(context: Context, editing: bool) -> Vec<Action> {
             Search,
             Sort,
         ],
-        Context::Grid => vec![XAxis, YAxis, ConfigFilter],
+        Context::Grid => vec![XAxis, YAxis, ConfigFilter, ZoomIn, ZoomOut],
+        Context::Chart => vec![CursorLeft, CursorRight, PinReference],
         Context::Global | Context::Popup | Context::Confirm | Context::Input => vec![],
     };
     list.extend([
@@ -260,6 +269,11 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 Action::XAxis => "across",
                 Action::YAxis => "down",
                 Action::ConfigFilter => "config",
+                Action::ZoomIn => "zoom",
+                Action::ZoomOut => "unzoom",
+                Action::CursorLeft => "←",
+                Action::CursorRight => "→",
+                Action::PinReference => "pin",
                 Action::FocusNext => "pane",
                 Action::ViewGrid => "grid",
                 Action::BuildMap => "map",

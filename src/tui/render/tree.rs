@@ -12,30 +12,22 @@ use crate::tui::app::{App, Focus};
 use ccmt_engine::bpa::ROOT;
 use ccmt_engine::report::{children, fmt_probability};
 
-const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root. Paths below ε are pruned and not shown.";
+/// Marks a search match in the tree.
+pub const MATCH_GLYPH: &str = "»";
+/// Marks a step that changes a component's state.
+pub const CHANGE_GLYPH: &str = "↯";
+
+const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root. Paths below ε are pruned and not shown. ↯: the step changes a component's state; »: a search match.";
 
 pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
-    let stale = if app.analysis.is_some() && !app.analysis_is_current() {
-        " · STALE: settings changed"
-    } else {
-        ""
-    };
-    let title = match &app.analysis {
-        Some(a) => format!(
-            " Sequence tree · {} nodes · K={} ε={}{stale} ",
-            a.tree.nodes.len(),
-            a.params.depth,
-            fmt_probability(a.params.truncation)
-        ),
-        None => " Sequence tree ".to_string(),
-    };
+    let title = title(app);
     let block = theme.block(title, focused(app, Focus::Main));
     let mut inner = block.inner(area);
     frame.render_widget(block, area);
     if app.explain {
         inner = explain_note(frame, theme, inner, NOTE);
     }
-    let (Some(analysis), Some(map)) = (app.analysis.clone(), app.map.clone()) else {
+    let Some(results) = app.results.clone() else {
         let text = if app.busy() {
             "working: the tree appears when the map and the BPA are done"
         } else {
@@ -44,6 +36,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         frame.render_widget(Paragraph::new(text).style(theme.dim()), inner);
         return;
     };
+    let (analysis, map) = (&results.analysis, &results.map);
     let tree = &analysis.tree;
     let space = map.space();
     let height = inner.height as usize;
@@ -55,7 +48,9 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         .as_ref()
         .map(|s| s.matches.iter().copied().collect())
         .unwrap_or_default();
-    let event_name = &app.model.top_events[analysis.params.event].name;
+    let event_name = &results.model.top_events[analysis.params.event].name;
+    // Guide lines take at most a third of the pane; deeper rows show their depth instead.
+    let guide_room = (inner.width as usize / 3 / 3).max(4);
     let mut lines = Vec::with_capacity(height);
     let rows = app.tree.rows();
     for (i, row) in rows.iter().enumerate().skip(app.tree.offset).take(height) {
@@ -77,12 +72,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
                 ));
             }
         } else {
-            let mut prefix = String::new();
-            for level in 1..row.level {
-                let last = level <= 64 && row.last_mask & (1 << (level - 1)) != 0;
-                prefix.push_str(if last { "   " } else { "│  " });
-            }
-            prefix.push_str(if row.last { "└─" } else { "├─" });
+            let prefix = guides(row, guide_room);
             let n = &tree.nodes[row.node as usize];
             let has_children = !children(tree, row.node).is_empty();
             let marker = if !has_children {
@@ -96,12 +86,19 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             spans.push(Span::raw(marker));
             let cell = map.state_cell(n.state as usize);
             let vector = space.vector(cell).to_string();
-            let style = if matches.contains(&row.node) {
-                theme.accent()
+            // Marks are glyphs as well as colours: » a search match, ↯ a step that changes
+            // a component's state.
+            if matches.contains(&row.node) {
+                spans.push(Span::styled(
+                    format!("{MATCH_GLYPH}{vector}"),
+                    theme.accent(),
+                ));
             } else {
-                ratatui::style::Style::default()
-            };
-            spans.push(Span::styled(vector, style));
+                spans.push(Span::raw(vector));
+            }
+            if results.step_changes_component(row.node) {
+                spans.push(Span::styled(format!(" {CHANGE_GLYPH}"), theme.warn()));
+            }
             spans.push(Span::raw(format!(
                 "  P={}  path={}",
                 fmt_probability(n.step_probability),
@@ -118,4 +115,67 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         lines.push(line);
     }
     frame.render_widget(Paragraph::new(lines), inner);
+}
+
+/// The title: the tree's size, its fault sequences and their weight, K and ε, the search
+/// position, and the pinned reference's figures beside them.
+fn title(app: &App) -> String {
+    let Some(results) = &app.results else {
+        return " Sequence tree ".to_string();
+    };
+    let f = &results.figures;
+    let stale = if app.analysis_is_current() {
+        ""
+    } else {
+        " · STALE: settings changed"
+    };
+    let mut out = format!(
+        " Sequence tree{stale} · {} nodes · {} fault sequences, weight {} · K={} ε={}",
+        f.nodes,
+        f.fault_sequences,
+        fmt_probability(f.fault_weight),
+        f.depth,
+        fmt_probability(f.truncation)
+    );
+    if let Some(search) = &app.tree.search {
+        if search.matches.is_empty() {
+            out.push_str(&format!(" · no match for `{}`", search.query));
+        } else {
+            out.push_str(&format!(
+                " · match {} of {}",
+                search.current + 1,
+                search.matches.len()
+            ));
+        }
+    }
+    if let Some(r) = &app.reference {
+        let rf = &r.figures;
+        out.push_str(&format!(
+            " · reference {} nodes, {} fault sequences, weight {}",
+            rf.nodes,
+            rf.fault_sequences,
+            fmt_probability(rf.fault_weight)
+        ));
+    }
+    out.push(' ');
+    out
+}
+
+/// The guide lines in front of a row. At most `room` levels of guides are drawn; a deeper
+/// row shows its depth and the guides of its last levels ("‹23›│  │  └─").
+fn guides(row: &crate::tui::tree::Row, room: usize) -> String {
+    let level = row.level as usize;
+    let mut prefix = String::new();
+    let first = if level > room {
+        prefix.push_str(&format!("‹{level}›"));
+        level - room + 1
+    } else {
+        1
+    };
+    for l in first..level {
+        let last = l <= 64 && row.last_mask & (1 << (l - 1)) != 0;
+        prefix.push_str(if last { "   " } else { "│  " });
+    }
+    prefix.push_str(if row.last { "└─" } else { "├─" });
+    prefix
 }
