@@ -71,7 +71,8 @@ fn screen(app: &mut App, width: u16, height: u16) -> String {
         out.push_str(line.trim_end());
         out.push('\n');
     }
-    out
+    // A terminal shows the non-breaking spaces inside cell vectors as spaces.
+    out.replace('\u{a0}', " ")
 }
 
 /// Times and rates change from run to run; the snapshots hide them.
@@ -110,7 +111,7 @@ fn the_tree_expands_and_the_detail_decodes_the_node() {
     assert!(s.contains("Position     [6, 7) m"), "{s}");
     assert!(s.contains("Governor     Nominal"), "{s}");
     assert!(
-        s.contains("g = 0.50: 2 of 4 sample points land in the parent cell [8 1]"),
+        s.contains("g = 0.5: 2 of 4 sample points land in the next cell in time, [8 1]"),
         "{s}"
     );
     assert!(s.contains("h = 0.9989: Governor stays Nominal"), "{s}");

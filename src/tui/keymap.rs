@@ -338,6 +338,15 @@ impl Keymap {
         })
     }
 
+    /// The action of a key in the context itself, without the global fallback.
+    pub fn own_action(&self, context: Context, event: &KeyEvent) -> Option<Action> {
+        let key = Key::from_event(event);
+        self.keys
+            .iter()
+            .find(|(a, keys)| a.context() == context && keys.contains(&key))
+            .map(|(a, _)| *a)
+    }
+
     /// The first key of an action, as popups name it in their titles ("y/n").
     pub fn first(&self, action: Action) -> String {
         self.keys(action)

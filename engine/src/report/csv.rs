@@ -1,5 +1,9 @@
 //! CSV of a BPA run: one row per ranked sequence. Columns added later come last, so that a
-//! script reading by position keeps working.
+//! script reading by position keeps working. Probabilities are written with 15 significant
+//! digits, trailing zeros dropped (`1.625e-7`, not the `1.6249999999999998e-7` that the
+//! arithmetic leaves): a spreadsheet reads the same value to 1 part in 10^15, which is all a
+//! decimal of 15 digits can promise; the JSON report keeps every bit (the shortest text that
+//! reads back as the same double).
 
 use std::io::Write;
 
@@ -25,11 +29,11 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
         let probabilities: Vec<String> = s
             .steps
             .iter()
-            .map(|st| format!("{:e}", st.step_probability))
+            .map(|st| number(st.step_probability))
             .collect();
         w.write_record([
             s.rank.to_string(),
-            format!("{:e}", s.path_probability),
+            number(s.path_probability),
             s.steps.len().to_string(),
             cells.first().copied().unwrap_or_default().to_string(),
             format!("{} > {}", cells.join(" > "), ctx.event_name()),
@@ -39,9 +43,51 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
                 .map(|e| e.words(unit))
                 .collect::<Vec<_>>()
                 .join("; "),
-            format!("{:e}", s.weight),
+            number(s.weight),
         ])?;
         Ok(())
     })?;
     w.flush()
+}
+
+/// A probability in scientific notation with at most 15 significant digits.
+pub fn number(x: f64) -> String {
+    if !x.is_finite() {
+        return x.to_string();
+    }
+    let text = format!("{x:.14e}");
+    let Some((mantissa, exponent)) = text.split_once('e') else {
+        return text;
+    };
+    let mantissa = if mantissa.contains('.') {
+        mantissa.trim_end_matches('0').trim_end_matches('.')
+    } else {
+        mantissa
+    };
+    format!("{mantissa}e{exponent}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::number;
+
+    #[test]
+    fn fifteen_significant_digits_without_trailing_zeros() {
+        assert_eq!(number(1.6249999999999998e-7), "1.625e-7");
+        assert_eq!(number(0.5), "5e-1");
+        assert_eq!(number(1.0), "1e0");
+        assert_eq!(number(0.0), "0e0");
+        assert_eq!(number(0.1 + 0.2), "3e-1");
+        assert_eq!(number(1.234_567_890_123_45e-300), "1.23456789012345e-300");
+    }
+
+    #[test]
+    fn reads_back_within_one_part_in_ten_to_the_fifteen() {
+        let mut x = 0.123_456_789_012_345_67_f64;
+        for _ in 0..10_000 {
+            x = (x * 7.31 + 0.017).fract() * 10f64.powi(-((x * 300.0) as i32));
+            let back: f64 = number(x).parse().unwrap();
+            assert!((back - x).abs() <= 5e-15 * x.abs(), "{x} → {}", number(x));
+        }
+    }
 }

@@ -59,6 +59,20 @@ impl App {
         self.editor.problem = None;
     }
 
+    /// Starts typing a new value into the selected field with its first character.
+    pub(super) fn begin_typing(&mut self, first: char) {
+        let Some(field) = self.selected_field().cloned() else {
+            return;
+        };
+        self.editor.editing = Some(Editing {
+            input: Input::new(first.to_string()),
+            problem: None,
+            preview: None,
+        });
+        self.editor.problem = None;
+        self.check_typing(&field);
+    }
+
     pub(super) fn on_editing_key(&mut self, key: KeyEvent) {
         let Some(field) = self.selected_field().cloned() else {
             self.editor.editing = None;

@@ -119,9 +119,15 @@ impl App {
             });
             return;
         };
-        match ccmt_engine::fsutil::write_atomic_with(path, |w| {
-            ccmt_engine::report::write_run(&ctx, format, w)
-        }) {
+        let design = &results.design;
+        let written = super::export::report_bytes(&ctx, format, design).and_then(|bytes| {
+            ccmt_engine::fsutil::write_atomic(path, &bytes)?;
+            if let Some(copy) = super::export::scenario_copy_path(path, format) {
+                ccmt_engine::fsutil::write_atomic(&copy, design.text.as_bytes())?;
+            }
+            Ok(())
+        });
+        match written {
             Ok(()) => {
                 let stale = if self.analysis_is_current() {
                     ""

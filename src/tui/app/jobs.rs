@@ -130,12 +130,16 @@ impl App {
         let model = Arc::clone(&self.model);
         let params = self.params();
         let key = self.model_key.clone();
-        let label = self.design_label();
+        let design = super::Design {
+            label: self.design_label(),
+            edits: self.edits.clone(),
+            text: self.document.text(),
+        };
         let tx = self.tx.clone();
         let job = Job::spawn(JobKind::Analysis, move |id, control| {
             let horizon = model.analysis.horizon;
             let result = jobs::analyse(&model, &map, params, horizon, control)
-                .map(|analysis| Results::new(analysis, map, model, key, label));
+                .map(|analysis| Results::new(analysis, map, model, key, design));
             let _ = tx.send(AppEvent::AnalysisDone { job: id, result });
         });
         self.latest_analysis_job = job.id;

@@ -6,7 +6,7 @@ use std::path::Path;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 use super::{App, EXPAND_ALL_LIMIT, Focus, Pending, Popup, PromptFor, View};
-use crate::tui::keymap::Action;
+use crate::tui::keymap::{Action, Context};
 use crate::tui::tree::{SortOrder, TreeView};
 use ccmt_engine::map::Map;
 
@@ -42,6 +42,19 @@ impl App {
                 return;
             }
             self.on_editing_key(key);
+            return;
+        }
+        // In the editor a digit or a decimal point starts typing a value (the view keys 1, 2
+        // and 3 apply from the other panes), unless the editor's own keymap binds it.
+        if self.focus == Focus::Editor
+            && let KeyCode::Char(c) = key.code
+            && (c.is_ascii_digit() || c == '.')
+            && !key
+                .modifiers
+                .intersects(KeyModifiers::CONTROL | KeyModifiers::ALT)
+            && self.keymap.own_action(Context::Editor, &key).is_none()
+        {
+            self.begin_typing(c);
             return;
         }
         let Some(action) = self.keymap.action(self.context(), &key) else {
@@ -265,7 +278,7 @@ impl App {
             self.status = "reference unpinned".into();
             return;
         }
-        let label = results.label.clone();
+        let label = results.design.label.clone();
         self.status = format!("pinned as the reference: {label}");
         self.reference = Some(crate::tui::app::Reference {
             label,

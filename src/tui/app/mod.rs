@@ -6,6 +6,7 @@
 
 mod editing;
 mod edits;
+mod export;
 mod files;
 mod jobs;
 mod keys;
@@ -15,7 +16,7 @@ mod results;
 pub use edits::Edit;
 pub use jobs::AnalysisKey;
 pub use popups::{Pending, Popup, PromptFor};
-pub use results::{Figures, Reference, Results};
+pub use results::{Design, Figures, Reference, Results};
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -6,11 +6,21 @@
 
 use std::sync::Arc;
 
-use super::{AnalysisKey, curve};
+use super::{AnalysisKey, Edit, curve};
 use ccmt_engine::bpa::{ROOT, Tree};
 use ccmt_engine::jobs::Analysis;
 use ccmt_engine::map::Map;
 use ccmt_engine::model::Model;
+
+/// The scenario as it was when an analysis started: what exports record.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// "drift · modified: dt 0.5".
+    pub label: String,
+    pub edits: Vec<Edit>,
+    /// The scenario's text with the edits.
+    pub text: String,
+}
 
 /// A finished analysis with its own map and model.
 #[derive(Clone)]
@@ -22,8 +32,8 @@ pub struct Results {
     pub model: Arc<Model>,
     /// What the analysis depends on; the results are current while it equals the model's.
     pub key: AnalysisKey,
-    /// The design the analysis was started for ("drift · modified: dt 0.5").
-    pub label: String,
+    /// The design the analysis was started for.
+    pub design: Arc<Design>,
     /// The headline figures, computed once.
     pub figures: Arc<Figures>,
     /// Per node: whether its sequence has a component change between two of its cells.
@@ -36,7 +46,7 @@ impl Results {
         map: Arc<Map>,
         model: Arc<Model>,
         key: AnalysisKey,
-        label: String,
+        design: Design,
     ) -> Self {
         let with_change = sequences_with_change(&analysis.tree, &map);
         let figures = Figures::of(&analysis, &model, &with_change);
@@ -45,7 +55,7 @@ impl Results {
             map,
             model,
             key,
-            label,
+            design: Arc::new(design),
             figures: Arc::new(figures),
             with_change: Arc::new(with_change),
         }

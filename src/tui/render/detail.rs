@@ -53,7 +53,10 @@ fn node_lines<'a>(
     let view = step_view(space, cell, n.step_probability);
     let event = &model.top_events[tree.params.event].name;
     let mut out = vec![Line::from(vec![
-        Span::styled(format!("Cell {}", view.vector_text), theme.title()),
+        Span::styled(
+            format!("Cell {}", unbroken(&view.vector_text)),
+            theme.title(),
+        ),
         Span::raw(format!(
             "  · {} step{} to {event}",
             n.depth,
@@ -111,8 +114,9 @@ fn node_lines<'a>(
             theme.title(),
         ));
         out.push(Line::raw(format!(
-            "  g = {g:.2}: {arrivals} of {samples} sample points land in the parent cell {}",
-            space.vector(to)
+            "  g = {}: {arrivals} of {samples} sample points land in the next cell in time, {}",
+            fmt_probability(g),
+            unbroken(&space.vector(to).to_string())
         )));
         let before = space.config_states(cell.config);
         let after = space.config_states(to.config);
@@ -136,7 +140,10 @@ fn node_lines<'a>(
         }
     }
     out.push(Line::styled(
-        format!("Path probability {}", fmt_probability(n.path_probability)),
+        format!(
+            "Path probability {}",
+            path_product(tree, node, n.path_probability)
+        ),
         theme.title(),
     ));
     out.push(Line::raw(""));
@@ -171,13 +178,47 @@ fn node_lines<'a>(
         };
         out.push(Line::raw(format!(
             "  {lead} {} ({}; {})",
-            v.vector_text,
+            unbroken(&v.vector_text),
             ranges.join(", "),
             states.join(", ")
         )));
     }
     out.push(Line::raw(format!("  step {}: {event}", path.len())));
     out
+}
+
+/// A cell vector whose spaces do not break when the pane wraps ("[8 1]" stays on one line).
+fn unbroken(vector: &str) -> String {
+    vector.replace(' ', "\u{a0}")
+}
+
+/// Most step factors a path probability is written out with.
+const MAX_FACTORS: usize = 8;
+
+/// "= 0.5 × 0.9989 × 1 = 0.4994": the path probability as the product of the steps from the
+/// node to the Top Event, the longest written with their first and last factors.
+pub fn path_product(tree: &ccmt_engine::bpa::Tree, node: u32, path: f64) -> String {
+    let steps: Vec<String> = tree
+        .path(node)
+        .iter()
+        .map(|&i| fmt_probability(tree.nodes[i as usize].step_probability))
+        .collect();
+    if steps.len() < 2 {
+        return fmt_probability(path);
+    }
+    let factors = if steps.len() > MAX_FACTORS {
+        let head = &steps[..MAX_FACTORS / 2];
+        let tail = &steps[steps.len() - MAX_FACTORS / 2..];
+        format!(
+            "{} × … ({} more) × {}",
+            head.join(" × "),
+            steps.len() - MAX_FACTORS,
+            tail.join(" × ")
+        )
+    } else {
+        steps.join(" × ")
+    };
+    format!("= {factors} = {}", fmt_probability(path))
 }
 
 /// Component changes from one cell to the next, in words (" Minor Brake Fault,").

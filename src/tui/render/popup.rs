@@ -20,26 +20,31 @@ fn centred(area: Rect, width: u16, height: u16) -> Rect {
     h
 }
 
-pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
-    let Some(popup) = &app.popup else { return };
+pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
+    let help_lines = if matches!(app.popup, Some(Popup::Help { .. })) {
+        help_lines(app, theme)
+    } else {
+        Vec::new()
+    };
+    let Some(popup) = &mut app.popup else { return };
     match popup {
         Popup::Help { scroll } => {
-            let mut lines = Vec::new();
-            for context in Context::ALL {
-                lines.push(Line::styled(context.title(), theme.title()));
-                for (keys, what) in app.keymap.help(context) {
-                    lines.push(Line::from(vec![
-                        Span::styled(format!("  {keys:<22}"), theme.key()),
-                        Span::raw(what),
-                    ]));
-                }
-                lines.push(Line::raw(""));
-            }
-            lines.push(Line::styled(
-                "Keys come from assets/keymap.toml; a user keymap (~/.config/ccmt/keymap.toml) replaces them action by action.",
-                theme.dim(),
-            ));
+            let lines = help_lines;
             let rect = centred(area, 76, area.height.saturating_sub(4));
+            // The help scrolls no further than its last line at the bottom of the box.
+            let width = rect.width.saturating_sub(2).max(1) as usize;
+            let rows: usize = lines
+                .iter()
+                // A wrapped line may take one row more than its width needs (words move
+                // whole to the next row).
+                .map(|l| match l.width() {
+                    w if w <= width => 1,
+                    w => w.div_ceil(width) + 1,
+                })
+                .sum();
+            let max = rows.saturating_sub(rect.height.saturating_sub(2) as usize);
+            *scroll = (*scroll).min(max as u16);
+            let scroll = *scroll;
             frame.render_widget(Clear, rect);
             frame.render_widget(
                 Paragraph::new(lines)
@@ -53,7 +58,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                         true,
                     ))
                     .wrap(Wrap { trim: false })
-                    .scroll((*scroll, 0)),
+                    .scroll((scroll, 0)),
                 rect,
             );
         }
@@ -104,4 +109,24 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             );
         }
     }
+}
+
+/// The help's lines: every context's keys from the live keymap.
+fn help_lines(app: &App, theme: Theme) -> Vec<Line<'static>> {
+    let mut lines = Vec::new();
+    for context in Context::ALL {
+        lines.push(Line::styled(context.title(), theme.title()));
+        for (keys, what) in app.keymap.help(context) {
+            lines.push(Line::from(vec![
+                Span::styled(format!("  {keys:<22}"), theme.key()),
+                Span::raw(what),
+            ]));
+        }
+        lines.push(Line::raw(""));
+    }
+    lines.push(Line::styled(
+        "Keys come from assets/keymap.toml; a user keymap (~/.config/ccmt/keymap.toml) replaces them action by action.",
+        theme.dim(),
+    ));
+    lines
 }
