@@ -312,7 +312,11 @@ fn cancel_stops_a_job_and_the_screen_shows_it_running() {
     assert!(app.busy());
     let s = screen(&mut app, 120, 36);
     assert!(s.contains("map build"), "{s}");
-    assert!(s.contains("cells ·"), "{s}");
+    // The whole build is bounded by every cell of the space, as the editor's size line counts.
+    let cells = app.model.space.regular_cells();
+    assert!(s.contains(&format!("{cells} cells ·")), "{s}");
+    assert!(s.contains(&format!("mapped of at most {cells}")), "{s}");
+    assert!(!s.contains("ETA"), "{s}");
     insta::with_settings!({filters => vec![
         (r"(?m)^ map build .*$", " map build [bar, cells, rate, elapsed, ETA]"),
         (r"/\S*/slow\.toml", "[dir]/slow.toml"),
@@ -577,9 +581,10 @@ fn selection_is_reverse_video_not_colour_alone() {
         .draw(|f| render::draw(f, &mut app, Theme { color: false }))
         .unwrap();
     let buffer = terminal.backend().buffer();
-    // The selected row is the first depth-1 node, row 3 of the screen.
+    // The selected row is the first depth-1 node, row 4 of the screen (under the header,
+    // the pane's border, the tree's summary line and the Top Event).
     let reversed = (0..120u16).any(|x| {
-        buffer[(x, 3)]
+        buffer[(x, 4)]
             .modifier
             .contains(ratatui::style::Modifier::REVERSED)
     });

@@ -630,6 +630,41 @@ fn round_significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
+/// The unit of a field's value where the scenario says it: a variable's bounds and
+/// partitions and the Top Event's bounds in the variable's unit, `dt` in the time unit, a
+/// rate per time unit. System parameters carry none the scenario names.
+pub fn field_unit(field: &Field, model: &Model) -> Option<String> {
+    let keys: Vec<&str> = field
+        .key
+        .0
+        .iter()
+        .filter_map(|s| match s {
+            Segment::Key(k) => Some(k.as_str()),
+            Segment::Index(_) => None,
+        })
+        .collect();
+    let index = field.key.0.iter().find_map(|s| match s {
+        Segment::Index(i) => Some(*i),
+        Segment::Key(_) => None,
+    });
+    let unit = match keys.as_slice() {
+        ["variables", rest @ ..] if rest.first() != Some(&"cells") => {
+            model.space.variables.get(index?)?.unit.clone()
+        }
+        ["top_event", "bounds", var, ..] => model
+            .space
+            .variables
+            .iter()
+            .find(|v| v.name == *var)?
+            .unit
+            .clone(),
+        ["time", "dt"] => model.time_unit.symbol().to_string(),
+        ["components", "rates", ..] => format!("per {}", model.time_unit.symbol()),
+        _ => return None,
+    };
+    (!unit.is_empty()).then_some(unit)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,11 +1,16 @@
 //! Browsing the BPA tree: which nodes are expanded, the rows that are visible (built only for
 //! expanded nodes, so a tree of 10^5 nodes costs nothing until it is opened), the selection,
-//! sibling and parent moves, sorting, and search by cell vector or state name.
+//! sibling and parent moves, sorting, and search by cell vector, state name or component
+//! change.
 
 use std::collections::HashSet;
 
 use ccmt_engine::bpa::{ROOT, Tree};
 use ccmt_engine::map::Map;
+
+/// The search prefix for steps that change a component's state ("change:" or
+/// "change: Failed").
+pub const CHANGE_QUERY: &str = "change:";
 
 /// How siblings are ordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,7 +36,7 @@ pub struct Row {
 #[derive(Debug, Clone, Default)]
 pub struct Search {
     pub query: String,
-    /// Matching nodes, in tree order.
+    /// Matching nodes, highest path probability first.
     pub matches: Vec<u32>,
     pub current: usize,
 }
@@ -272,16 +277,38 @@ impl TreeView {
     }
 
     /// Finds the nodes whose cell vector or state names contain `query` (case-insensitive),
-    /// and shows the first.
+    /// or, for `change:` (optionally followed by a state name), the nodes whose step towards
+    /// the Top Event changes a component's state (into that state). Matches are ranked by
+    /// path probability, highest first; the first is shown.
     pub fn search(&mut self, tree: &Tree, map: &Map, query: &str) -> usize {
         let q = query.trim().to_lowercase();
         let space = map.space();
-        let matches: Vec<u32> = if q.is_empty() {
+        let cell_of = |i: u32| map.state_cell(tree.nodes[i as usize].state as usize);
+        let mut matches: Vec<u32> = if q.is_empty() {
             Vec::new()
+        } else if let Some(into) = q.strip_prefix(CHANGE_QUERY) {
+            let into = into.trim();
+            (0..tree.nodes.len() as u32)
+                .filter(|&i| {
+                    let parent = tree.nodes[i as usize].parent;
+                    if parent == ROOT {
+                        return false;
+                    }
+                    let (a, b) = (cell_of(i).config, cell_of(parent).config);
+                    if a == b {
+                        return false;
+                    }
+                    let (before, after) = (space.config_states(a), space.config_states(b));
+                    space.components.iter().enumerate().any(|(m, c)| {
+                        before[m] != after[m]
+                            && c.values[after[m] as usize].to_lowercase().contains(into)
+                    })
+                })
+                .collect()
         } else {
             (0..tree.nodes.len() as u32)
                 .filter(|&i| {
-                    let cell = map.state_cell(tree.nodes[i as usize].state as usize);
+                    let cell = cell_of(i);
                     let vector = space.vector(cell).to_string();
                     if vector.to_lowercase().contains(&q) {
                         return true;
@@ -300,6 +327,12 @@ impl TreeView {
                 })
                 .collect()
         };
+        matches.sort_by(|&a, &b| {
+            tree.nodes[b as usize]
+                .path_probability
+                .total_cmp(&tree.nodes[a as usize].path_probability)
+                .then(a.cmp(&b))
+        });
         let n = matches.len();
         if let Some(&first) = matches.first() {
             self.reveal(tree, map, first);

@@ -157,7 +157,11 @@ impl App {
                     _ => 0,
                 };
             }
-            Search => self.prompt("Search cells (vector or state name)", "", PromptFor::Search),
+            Search => self.prompt(
+                "Search: cell vector, state name, or change:",
+                "",
+                PromptFor::Search,
+            ),
             XAxis | YAxis => {
                 self.next_axis(action == XAxis);
                 self.grid.zoom = 1;

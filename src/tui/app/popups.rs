@@ -142,7 +142,15 @@ impl App {
                     .search(&results.analysis.tree, &results.map, &answer);
                 self.view = View::Tree;
                 self.focus = Focus::Main;
-                self.status = format!("{n} nodes match `{answer}`");
+                self.status = if n == 0 {
+                    format!("no node matches `{answer}`")
+                } else {
+                    format!(
+                        "match 1 of {n}, highest path probability first; {}/{} next/previous · {n} nodes match `{answer}`",
+                        self.keymap.label(crate::tui::keymap::Action::NextMatch),
+                        self.keymap.label(crate::tui::keymap::Action::PrevMatch),
+                    )
+                };
             }
         }
     }

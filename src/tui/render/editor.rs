@@ -27,7 +27,25 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         clip(&size_line(&app.model), width),
         theme.dim(),
     ));
-    let label_width = width.saturating_sub(12).clamp(8, 22);
+    // The selected field in full, above the list and never scrolled away: its group, its
+    // whole name and its unit.
+    let mut head: Vec<Line<'_>> = Vec::new();
+    if let Some(field) = app.selected_field() {
+        let unit = doc::field_unit(field, &app.model).map_or(String::new(), |u| format!(" [{u}]"));
+        for chunk in wrap(&format!("▸ {} · {}{unit}", field.group, field.label), width)
+            .into_iter()
+            .take(2)
+        {
+            head.push(Line::styled(chunk, theme.accent()));
+        }
+    }
+    let [head_area, inner] = ratatui::layout::Layout::vertical([
+        ratatui::layout::Constraint::Length(head.len() as u16),
+        ratatui::layout::Constraint::Min(1),
+    ])
+    .areas(inner);
+    frame.render_widget(Paragraph::new(head), head_area);
+    let label_width = width.saturating_sub(12).clamp(8, 30);
     let mut group = String::new();
     for (i, field) in app.fields.iter().enumerate() {
         if field.group != group {

@@ -126,7 +126,8 @@ pub fn draw(frame: &mut Frame<'_>, app: &mut App, theme: Theme) {
     ])
     .areas(area);
     render_header(frame, app, theme, header);
-    let editor_width = 34.min(body.width / 3);
+    // The editor takes a third of a wide screen, at most 46 columns, for whole field names.
+    let editor_width = (body.width / 3).clamp(34, 46).min(body.width / 3);
     if body.width >= 140 {
         let [left, main, right] = Layout::horizontal([
             Constraint::Length(editor_width),

@@ -36,6 +36,15 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         frame.render_widget(Paragraph::new(text).style(theme.dim()), inner);
         return;
     };
+    if let Some(line) = summary(app) {
+        let [top, rest] = ratatui::layout::Layout::vertical([
+            ratatui::layout::Constraint::Length(1),
+            ratatui::layout::Constraint::Min(1),
+        ])
+        .areas(inner);
+        frame.render_widget(Paragraph::new(line).style(theme.dim()), top);
+        inner = rest;
+    }
     let (analysis, map) = (&results.analysis, &results.map);
     let tree = &analysis.tree;
     let space = map.space();
@@ -117,8 +126,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     frame.render_widget(Paragraph::new(lines), inner);
 }
 
-/// The title: the tree's size, its fault sequences and their weight, K and ε, the search
-/// position, and the pinned reference's figures beside them.
+/// The title: the tree's size, K and ε, and whether the results are stale.
 fn title(app: &App) -> String {
     let Some(results) = &app.results else {
         return " Sequence tree ".to_string();
@@ -129,13 +137,22 @@ fn title(app: &App) -> String {
     } else {
         " · STALE: settings changed"
     };
-    let mut out = format!(
-        " Sequence tree{stale} · {} nodes · {} fault sequences, weight {} · K={} ε={}",
+    format!(
+        " Sequence tree{stale} · {} nodes · K={} ε={} ",
         f.nodes,
-        f.fault_sequences,
-        fmt_probability(f.fault_weight),
         f.depth,
         fmt_probability(f.truncation)
+    )
+}
+
+/// The line above the rows: the fault sequences and their weight, the search position, and
+/// the pinned reference's figures beside them.
+fn summary(app: &App) -> Option<String> {
+    let f = &app.results.as_ref()?.figures;
+    let mut out = format!(
+        "{} fault sequences, weight {}",
+        f.fault_sequences,
+        fmt_probability(f.fault_weight)
     );
     if let Some(search) = &app.tree.search {
         if search.matches.is_empty() {
@@ -157,8 +174,7 @@ fn title(app: &App) -> String {
             fmt_probability(rf.fault_weight)
         ));
     }
-    out.push(' ');
-    out
+    Some(out)
 }
 
 /// The guide lines in front of a row. At most `room` levels of guides are drawn; a deeper
