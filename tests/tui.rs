@@ -71,8 +71,7 @@ fn screen(app: &mut App, width: u16, height: u16) -> String {
         out.push_str(line.trim_end());
         out.push('\n');
     }
-    // A terminal shows the non-breaking spaces inside cell vectors as spaces.
-    out.replace('\u{a0}', " ")
+    out
 }
 
 /// Times and rates change from run to run; the snapshots hide them.

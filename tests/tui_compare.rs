@@ -68,7 +68,7 @@ fn screen(app: &mut App, width: u16, height: u16) -> String {
         out.push_str(line.trim_end());
         out.push('\n');
     }
-    out.replace('\u{a0}', " ")
+    out
 }
 
 fn select_field(app: &mut App, label: &str) {

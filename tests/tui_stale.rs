@@ -44,7 +44,7 @@ fn screen(app: &mut App, width: u16, height: u16) -> String {
         }
         out.push('\n');
     }
-    out.replace('\u{a0}', " ")
+    out
 }
 
 /// Checks the screen against the results: drawn in every view, the Detail decoding the

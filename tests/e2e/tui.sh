@@ -45,12 +45,33 @@ drive_wait 'x-Pos +\[488, 492\) m'
 drive_wait 'Brake State +Minor Brake Fault'
 drive_wait 'Controller mode at the centre: Light brake'
 
-echo "3. change the truncation and see the tree change"
+echo "3. pin the design, change the truncation and see the tree change"
+drive_keys P
+drive_wait 'pinned as the reference'
 drive_keys BTab G l
 drive_wait 'truncation +1e-7'
 drive_wait 'Sequence tree · 106 nodes · K=2 ε=1e-7'
-drive_absent '129 nodes'
+drive_absent 'Sequence tree · 129 nodes'
 drive_wait 'results current'
+
+drive_wait 'modified: truncation 1e-7'
+drive_wait 'reference 129 nodes'
+
+echo "3b. the chart: the legend, the reference and the cursor at 120 columns"
+drive_keys Tab 3
+drive_wait 'current: '
+drive_wait 'reference: '
+drive_wait 'cursor k = '
+drive_keys h
+drive_wait 'cursor k = [0-9]+ '
+drive_keys 1
+
+echo "3c. search the steps that change a component"
+drive_keys /
+drive_type 'change:'
+drive_keys Enter
+drive_wait 'match 1 of [0-9]+'
+drive_wait '↯'
 
 echo "4. quit: unsaved edits are asked about"
 drive_keys q

@@ -288,3 +288,18 @@ fn comparison<'a>(
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::decade_ticks;
+
+    #[test]
+    fn every_decade_while_they_fit_else_evenly_every_few() {
+        assert_eq!(decade_ticks(-3, 10), (-3, vec![-3, -2, -1, 0]));
+        // Sixteen decades in five labels: every fourth.
+        assert_eq!(decade_ticks(-16, 5), (-16, vec![-16, -12, -8, -4, 0]));
+        // Seven decades in four labels: every third, the bottom moved down to -9.
+        assert_eq!(decade_ticks(-7, 4), (-9, vec![-9, -6, -3, 0]));
+        assert_eq!(decade_ticks(0, 4), (-1, vec![-1, 0]));
+    }
+}

@@ -5,8 +5,9 @@
 
 use ratatui::Frame;
 use ratatui::layout::Rect;
+use ratatui::style::Style;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Paragraph, Wrap};
+use ratatui::widgets::Paragraph;
 
 use super::{Theme, explain_note, focused};
 use crate::tui::app::{App, Focus};
@@ -33,9 +34,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
         _ => vec![Line::styled("select a node of the tree", theme.dim())],
     };
     frame.render_widget(
-        Paragraph::new(lines)
-            .wrap(Wrap { trim: false })
-            .scroll((app.detail_scroll, 0)),
+        Paragraph::new(wrap_lines(lines, inner.width as usize)).scroll((app.detail_scroll, 0)),
         inner,
     );
 }
@@ -53,10 +52,7 @@ fn node_lines<'a>(
     let view = step_view(space, cell, n.step_probability);
     let event = &model.top_events[tree.params.event].name;
     let mut out = vec![Line::from(vec![
-        Span::styled(
-            format!("Cell {}", unbroken(&view.vector_text)),
-            theme.title(),
-        ),
+        Span::styled(format!("Cell {}", view.vector_text), theme.title()),
         Span::raw(format!(
             "  · {} step{} to {event}",
             n.depth,
@@ -116,7 +112,7 @@ fn node_lines<'a>(
         out.push(Line::raw(format!(
             "  g = {}: {arrivals} of {samples} sample points land in the next cell in time, {}",
             fmt_probability(g),
-            unbroken(&space.vector(to).to_string())
+            space.vector(to)
         )));
         let before = space.config_states(cell.config);
         let after = space.config_states(to.config);
@@ -178,18 +174,13 @@ fn node_lines<'a>(
         };
         out.push(Line::raw(format!(
             "  {lead} {} ({}; {})",
-            unbroken(&v.vector_text),
+            v.vector_text,
             ranges.join(", "),
             states.join(", ")
         )));
     }
     out.push(Line::raw(format!("  step {}: {event}", path.len())));
     out
-}
-
-/// A cell vector whose spaces do not break when the pane wraps ("[8 1]" stays on one line).
-fn unbroken(vector: &str) -> String {
-    vector.replace(' ', "\u{a0}")
 }
 
 /// Most step factors a path probability is written out with.
@@ -325,4 +316,126 @@ fn event_lines<'a>(model: &Model, tree: &ccmt_engine::bpa::Tree, theme: Theme) -
         out.push(Line::styled(format!("  {stop}"), theme.warn()));
     }
     out
+}
+
+/// Wraps lines to `width` columns at spaces, never inside a cell vector (`[8 1 2]` moves whole
+/// to the next row), continued rows indented by two. Done here rather than by the paragraph so
+/// that a vector copied from the terminal keeps its plain spaces.
+pub fn wrap_lines(lines: Vec<Line<'_>>, width: usize) -> Vec<Line<'static>> {
+    let width = width.max(8);
+    let mut out = Vec::with_capacity(lines.len());
+    for line in lines {
+        let line_style = line.style;
+        let chars: Vec<(char, Style)> = line
+            .spans
+            .iter()
+            .flat_map(|s| s.content.chars().map(move |c| (c, s.style)))
+            .collect();
+        if chars.len() <= width {
+            out.push(to_line(&chars, line_style));
+            continue;
+        }
+        // Break opportunities: spaces outside brackets.
+        let mut depth = 0i32;
+        let breakable: Vec<bool> = chars
+            .iter()
+            .map(|&(c, _)| {
+                // A vector closes with `]`, a range `[12, 16)` with `)`.
+                match c {
+                    '[' => depth += 1,
+                    ']' | ')' if depth > 0 => depth -= 1,
+                    _ => {}
+                }
+                c == ' ' && depth <= 0
+            })
+            .collect();
+        let mut start = 0;
+        let mut first = true;
+        while start < chars.len() {
+            let room = if first { width } else { width - 2 };
+            let end = if chars.len() - start <= room {
+                chars.len()
+            } else {
+                (start + 1..=start + room)
+                    .rev()
+                    .find(|&i| breakable[i])
+                    .unwrap_or(start + room)
+            };
+            let mut piece: Vec<(char, Style)> = Vec::new();
+            if !first {
+                piece.extend([(' ', Style::default()); 2]);
+            }
+            piece.extend_from_slice(&chars[start..end]);
+            out.push(to_line(&piece, line_style));
+            start = end;
+            while start < chars.len() && chars[start].0 == ' ' {
+                start += 1;
+            }
+            first = false;
+        }
+    }
+    out
+}
+
+fn to_line(chars: &[(char, Style)], style: Style) -> Line<'static> {
+    let mut spans: Vec<Span<'static>> = Vec::new();
+    let mut text = String::new();
+    let mut current: Option<Style> = None;
+    for &(c, s) in chars {
+        if current.is_some_and(|x| x != s) {
+            spans.push(Span::styled(
+                std::mem::take(&mut text),
+                current.unwrap_or_default(),
+            ));
+        }
+        current = Some(s);
+        text.push(c);
+    }
+    if !text.is_empty() {
+        spans.push(Span::styled(text, current.unwrap_or_default()));
+    }
+    Line::from(spans).style(style)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::wrap_lines;
+    use ratatui::text::Line;
+
+    fn texts(lines: Vec<Line<'_>>) -> Vec<String> {
+        lines.iter().map(ToString::to_string).collect()
+    }
+
+    #[test]
+    fn a_cell_vector_moves_whole_to_the_next_row() {
+        let lines = vec![Line::raw(
+            "step 1: to [4 1 1 123 1 1 2] (Fwd Vel. [12, 16) m/s)",
+        )];
+        let rows = texts(wrap_lines(lines, 20));
+        assert_eq!(
+            rows,
+            vec![
+                "step 1: to",
+                "  [4 1 1 123 1 1 2]",
+                // 20 columns exactly; the range stays whole.
+                "  (Fwd Vel. [12, 16)",
+                "  m/s)"
+            ]
+        );
+        for r in &rows {
+            assert!(r.chars().count() <= 20, "{r}");
+        }
+    }
+
+    #[test]
+    fn short_lines_and_unbreakable_words_stay_whole_or_are_cut_at_the_width() {
+        assert_eq!(
+            texts(wrap_lines(vec![Line::raw("g = 0.5")], 20)),
+            vec!["g = 0.5"]
+        );
+        let long = "x".repeat(25);
+        let rows = texts(wrap_lines(vec![Line::raw(long)], 10));
+        assert_eq!(rows[0].len(), 10);
+        assert_eq!(rows.concat().replace(' ', "").len(), 25);
+    }
 }
