@@ -477,3 +477,25 @@ fn the_selected_field_is_named_in_full_with_its_unit() {
     let s = screen(&mut app, 120, 36);
     assert!(s.contains("▸ Variable x · upper [m]"), "{s}");
 }
+
+#[test]
+fn a_grid_label_keeps_its_sign() {
+    // The embedded paper baseline: the yaw runs over [-1.047198, 1.047198) rad in one cell.
+    let (doc, model) = ccmt::tui::open_document(None).unwrap();
+    let (tx, rx) = mpsc::channel();
+    let mut app = App::new(doc, model, Keymap::default_keys(), tx);
+    settle(&mut app, &rx);
+    keys(&mut app, &rx, "2");
+    let yaw = app
+        .model
+        .space
+        .variables
+        .iter()
+        .position(|v| v.label == "Yaw")
+        .expect("a yaw variable");
+    while app.grid.y != Some(yaw) {
+        keys(&mut app, &rx, "Y");
+    }
+    let s = screen(&mut app, 120, 36);
+    assert!(s.contains("║-1.047198 "), "{s}");
+}

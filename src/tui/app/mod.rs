@@ -16,7 +16,7 @@ mod results;
 pub use edits::Edit;
 pub use jobs::AnalysisKey;
 pub use popups::{Pending, Popup, PromptFor};
-pub use results::{Design, Figures, Reference, Results};
+pub use results::{Design, Figures, Reference, Results, step_changes_component};
 
 use std::path::PathBuf;
 use std::sync::Arc;

@@ -60,17 +60,6 @@ impl Results {
             with_change: Arc::new(with_change),
         }
     }
-
-    /// Whether the step out of `node` (towards the Top Event) changes a component's state.
-    pub fn step_changes_component(&self, node: u32) -> bool {
-        let tree = &self.analysis.tree;
-        let n = &tree.nodes[node as usize];
-        n.parent != ROOT && {
-            let parent = &tree.nodes[n.parent as usize];
-            self.map.state_cell(n.state as usize).config
-                != self.map.state_cell(parent.state as usize).config
-        }
-    }
 }
 
 impl std::fmt::Debug for Results {
@@ -81,6 +70,16 @@ impl std::fmt::Debug for Results {
             .field("model", &self.model.name)
             .finish_non_exhaustive()
     }
+}
+
+/// Whether the step out of `node` (towards the Top Event) changes a component's state.
+pub fn step_changes_component(tree: &Tree, map: &Map, node: u32) -> bool {
+    let n = &tree.nodes[node as usize];
+    n.parent != ROOT
+        && map.state_cell(n.state as usize).config
+            != map
+                .state_cell(tree.nodes[n.parent as usize].state as usize)
+                .config
 }
 
 /// Per node: whether some step of its sequence (from the node to the Top Event) changes a

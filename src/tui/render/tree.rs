@@ -27,7 +27,14 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     if app.explain {
         inner = explain_note(frame, theme, inner, NOTE);
     }
-    let Some(results) = app.results.clone() else {
+    // The Arcs only: the frame must not copy the results' key.
+    let Some((analysis, map, model)) = app.results.as_ref().map(|r| {
+        (
+            std::sync::Arc::clone(&r.analysis),
+            std::sync::Arc::clone(&r.map),
+            std::sync::Arc::clone(&r.model),
+        )
+    }) else {
         let text = if app.busy() {
             "working: the tree appears when the map and the BPA are done"
         } else {
@@ -45,7 +52,6 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         frame.render_widget(Paragraph::new(line).style(theme.dim()), top);
         inner = rest;
     }
-    let (analysis, map) = (&results.analysis, &results.map);
     let tree = &analysis.tree;
     let space = map.space();
     let height = inner.height as usize;
@@ -57,7 +63,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         .as_ref()
         .map(|s| s.matches.iter().copied().collect())
         .unwrap_or_default();
-    let event_name = &results.model.top_events[analysis.params.event].name;
+    let event_name = &model.top_events[analysis.params.event].name;
     // Guide lines take at most a third of the pane; deeper rows show their depth instead.
     let guide_room = (inner.width as usize / 3 / 3).max(4);
     let mut lines = Vec::with_capacity(height);
@@ -105,7 +111,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             } else {
                 spans.push(Span::raw(vector));
             }
-            if results.step_changes_component(row.node) {
+            if crate::tui::app::step_changes_component(tree, &map, row.node) {
                 spans.push(Span::styled(format!(" {CHANGE_GLYPH}"), theme.warn()));
             }
             spans.push(Span::raw(format!(
