@@ -48,7 +48,26 @@ pub enum Command {
         scenario: PathBuf,
         #[arg(long, value_enum, default_value_t = MapFormat::Text)]
         format: MapFormat,
+        /// Build only shard I of N (0-based) of the map and write it into -o DIR, for
+        /// `ccmt merge DIR` to join.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// The directory a shard's file is written to (with --shard).
+        #[arg(long, short, value_name = "DIR", requires = "shard")]
+        output: Option<PathBuf>,
     },
+    /// Join the shards in DIR (`ccmt map --shard`) into the map a single build gives, cache it,
+    /// and print its statistics.
+    Merge {
+        dir: PathBuf,
+        /// The scenario (default: the file the shards were built from).
+        #[arg(long, value_name = "FILE")]
+        scenario: Option<PathBuf>,
+        #[arg(long, value_enum, default_value_t = MapFormat::Text)]
+        format: MapFormat,
+    },
+    /// Write a Slurm array job that builds the map in N shards and a merge job after it.
+    Slurm(super::slurm::SlurmArgs),
     /// Build the map and run the BPA: the risk-significant sequences into the Top Event.
     Run(RunArgs),
     /// Timings of the hot loops: forward evolution, the BPA, map building.

@@ -11,7 +11,9 @@ mod maps;
 mod output;
 mod refine;
 mod run;
+mod shard;
 mod simulate;
+mod slurm;
 
 pub use args::{
     AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy,
@@ -60,7 +62,15 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
                 w.write_all(report::check::text(&model).as_bytes())
             })
         }
-        Command::Map { scenario, format } => {
+        Command::Map {
+            scenario,
+            format,
+            shard: Some(shard),
+            output,
+        } => shard::map_shard(&scenario, &shard, output.as_deref(), format),
+        Command::Map {
+            scenario, format, ..
+        } => {
             let model = model::load(&scenario)?;
             let (map, cached) = maps::map_for(&model, globals)?;
             let text = match format {
@@ -78,6 +88,12 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
             top_event,
         } => export::execute(&scenario, format, &output, top_event.as_deref(), globals),
         Command::Forward(args) => forward::execute(args, globals),
+        Command::Merge {
+            dir,
+            scenario,
+            format,
+        } => shard::merge(&dir, scenario.as_deref(), format, globals),
+        Command::Slurm(args) => slurm::execute(args, globals),
     }
 }
 

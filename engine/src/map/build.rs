@@ -107,6 +107,8 @@ pub enum MapError {
         "the map would hold more than 2^32 transitions under one configuration; coarsen the partition"
     )]
     TooManyTransitions,
+    #[error("no shard holds the arrivals of cell {0}")]
+    MissingRow(String),
 }
 
 /// The rows while they are being built, per configuration and region index.
@@ -131,11 +133,25 @@ impl Table {
     }
 }
 
+/// The arrivals of a cell as built elsewhere (by the shards of a split build), sorted by region.
+pub(crate) type KnownRows<'a> = &'a dyn Fn(Cell) -> Result<Vec<(RegionId, u32)>, MapError>;
+
 /// Builds (or extends) the map.
 pub fn build_map(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
     previous: Option<Map>,
+) -> Result<Map, MapError> {
+    traverse(req, control, previous, None)
+}
+
+/// The breadth-first build; a fresh cell's arrivals come from the simulator, or from `known`
+/// when given, so that a map joined from shards numbers its regions as a single build does.
+pub(crate) fn traverse(
+    req: &MapRequest<'_>,
+    control: &BuildControl<'_>,
+    previous: Option<Map>,
+    known: Option<KnownRows<'_>>,
 ) -> Result<Map, MapError> {
     let started = Instant::now();
     let space = req.space;
@@ -232,7 +248,14 @@ pub fn build_map(
                 .copied()
                 .filter(|&c| !already(&rows, &table, c))
                 .collect();
-            let mut results = simulate_block(req, control, &counters, &fresh, level)?.into_iter();
+            let mut results = match known {
+                Some(rows) => fresh
+                    .iter()
+                    .map(|&c| rows(c))
+                    .collect::<Result<Vec<_>, _>>()?,
+                None => simulate_block(req, control, &counters, &fresh, level)?,
+            }
+            .into_iter();
             for &cell in block {
                 let source = table.index(cell.region)?;
                 let config_rows = &mut rows.per_config[cell.config.0 as usize];
@@ -290,6 +313,44 @@ pub fn build_map(
     stats.threads = rayon::current_num_threads();
     counters.report(control, level, true);
     pack(space.clone(), samples, table, rows, stats)
+}
+
+/// Simulates the given cells, no more (a shard's share of a split build): each cell's arrivals
+/// sorted by region, and the figures of the work (one level; every cell counted as mapped).
+pub(crate) fn simulate_cells(
+    req: &MapRequest<'_>,
+    control: &BuildControl<'_>,
+    cells: &[Cell],
+) -> Result<(Vec<Vec<(RegionId, u32)>>, MapStats), MapError> {
+    let started = Instant::now();
+    let counters = Counters::new(started);
+    counters.known.store(cells.len() as u64, Ordering::Relaxed);
+    let mut stats = MapStats::default();
+    let mut out = Vec::with_capacity(cells.len());
+    for block in cells.chunks(BLOCK) {
+        if cancelled(control) {
+            return Err(MapError::Cancelled);
+        }
+        for arrivals in simulate_block(req, control, &counters, block, 1)? {
+            for &(region, count) in &arrivals {
+                match req.space.region_kind(region) {
+                    RegionKind::Regular => {}
+                    RegionKind::NumericalFailure => stats.numerical_failures += u64::from(count),
+                    RegionKind::Sink { .. } => stats.sink_arrivals += u64::from(count),
+                }
+            }
+            stats.cells_mapped += 1;
+            stats.transitions += arrivals.len() as u64;
+            out.push(arrivals);
+        }
+    }
+    stats.samples = counters.samples.load(Ordering::Relaxed);
+    stats.step_seconds = counters.step_nanos.load(Ordering::Relaxed) as f64 * 1e-9;
+    stats.levels = 1;
+    stats.seconds = started.elapsed().as_secs_f64();
+    stats.threads = rayon::current_num_threads();
+    counters.report(control, 1, true);
+    Ok((out, stats))
 }
 
 fn cancelled(control: &BuildControl<'_>) -> bool {

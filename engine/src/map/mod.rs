@@ -9,8 +9,11 @@ pub mod cache;
 pub mod csr;
 pub mod endpoints;
 pub mod identity;
+pub mod merge;
 pub mod quadrature;
 pub mod sell;
+pub mod shard;
+pub mod shard_file;
 pub mod store;
 
 use std::collections::HashMap;
