@@ -1,5 +1,5 @@
-//! The headless command line: `check`, `map`, `run`, `forward`, `export`, `simulate` and
-//! `bench`, for scripts and tests. A thin front end over the engine: parse arguments, call the
+//! The headless command line: `check`, `map`, `merge`, `run`, `forward`, `export`, `simulate`,
+//! `refine`, `slurm` and `bench`, for scripts and tests. A thin front end over the engine: parse arguments, call the
 //! engine, render a report. Exit status 0 on success, 2 for invalid input, 1 for any other
 //! failure, 130 when interrupted.
 

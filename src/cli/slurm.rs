@@ -6,6 +6,8 @@
 
 use std::path::{Path, PathBuf};
 
+use ccmt_engine::map::Extent;
+use ccmt_engine::map::shard::split_cells;
 use ccmt_engine::map::shard_file::EXTENSION;
 
 use super::Globals;
@@ -103,7 +105,6 @@ struct Scripts {
     submit: String,
 }
 
-#[allow(clippy::too_many_arguments)]
 fn scripts(
     args: &SlurmArgs,
     ccmt: &Path,
@@ -206,7 +207,8 @@ fn scripts(
 /// `ccmt slurm`.
 pub fn execute(args: SlurmArgs, globals: &Globals) -> Result<(), ExitError> {
     // The scenario is checked here, not first on the cluster.
-    ccmt_engine::model::load(&args.scenario)?;
+    let model = ccmt_engine::model::load(&args.scenario)?;
+    let cells = split_cells(&model.map_request()).count();
     let Some(cache) = globals.cache.as_deref() else {
         return Err(ExitError::Input(
             "the merge job writes the map into the map cache, which --no-cache turns off; use --cache-dir DIR".into(),
@@ -272,6 +274,16 @@ pub fn execute(args: SlurmArgs, globals: &Globals) -> Result<(), ExitError> {
         "wrote {0}/map.sbatch (an array of {1} shard tasks), {0}/merge.sbatch and {0}/submit.sh",
         dir.display(),
         args.shards
+    );
+    println!(
+        "the shards map the {cells} cells outside the Top Events, {} or {} each{}",
+        cells / args.shards as usize,
+        cells.div_ceil(args.shards as usize),
+        if model.extent == Extent::Reachable {
+            "; the merge keeps the reachable ones (`ccmt map` prints how many a single build maps)"
+        } else {
+            ""
+        }
     );
     if args.submit {
         let out = std::process::Command::new("sh")
