@@ -1,7 +1,7 @@
 //! The headless command line: `check`, `map`, `merge`, `run`, `forward`, `export`, `simulate`,
-//! `refine`, `slurm` and `bench`, for scripts and tests. A thin front end over the engine: parse arguments, call the
-//! engine, render a report. Exit status 0 on success, 2 for invalid input, 1 for any other
-//! failure, 130 when interrupted.
+//! `refine`, `slurm` and `bench`, for scripts and tests. A thin front end over the engine:
+//! parse arguments, call the engine, render a report. Exit status 0 on success, 2 for invalid
+//! input, 1 for any other failure, 130 when interrupted.
 
 mod args;
 mod bench;
