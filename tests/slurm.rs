@@ -316,4 +316,21 @@ fn the_job_scripts_build_the_map_when_run_by_hand() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("already holds shard files"));
+    // Values an #SBATCH line cannot hold, and a merge with nowhere to put the map.
+    let other = tmp.path().join("other");
+    for (args, says) in [
+        (vec!["--time", "1 h"], "cannot hold blanks"),
+        (vec!["--sbatch", "qos=debug"], "expected an sbatch option"),
+        (vec!["--no-cache"], "--no-cache turns off"),
+    ] {
+        let out = ccmt(&merged)
+            .args(["slurm", scenario, "--shards", "2", "-o"])
+            .arg(&other)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(says), "{args:?}: {err}");
+    }
 }
