@@ -133,8 +133,11 @@ impl Table {
     }
 }
 
-/// The arrivals of a cell as built elsewhere (by the shards of a split build), sorted by region.
-pub(crate) type KnownRows<'a> = &'a dyn Fn(Cell) -> Result<Vec<(RegionId, u32)>, MapError>;
+/// A cell's arrivals: `(region, count)` pairs sorted by region.
+pub(crate) type Arrivals = Vec<(RegionId, u32)>;
+
+/// The arrivals of a cell as built elsewhere (by the shards of a split build).
+pub(crate) type KnownRows<'a> = &'a dyn Fn(Cell) -> Result<Arrivals, MapError>;
 
 /// Builds (or extends) the map.
 pub fn build_map(
@@ -321,7 +324,7 @@ pub(crate) fn simulate_cells(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
     cells: &[Cell],
-) -> Result<(Vec<Vec<(RegionId, u32)>>, MapStats), MapError> {
+) -> Result<(Vec<Arrivals>, MapStats), MapError> {
     let started = Instant::now();
     let counters = Counters::new(started);
     counters.known.store(cells.len() as u64, Ordering::Relaxed);
