@@ -100,8 +100,9 @@ fn start_up_builds_the_map_and_shows_the_tree() {
 fn the_tree_expands_and_the_detail_decodes_the_node() {
     let (mut app, rx) = open(Path::new(DRIFT));
     settle(&mut app, &rx);
-    // The fourth depth-1 node is [8 1]: Nominal in [7, 8), half its points cross 8 m.
-    keys(&mut app, &rx, "jjj");
+    // Ranked by path probability, the fourth depth-1 node is [8 1]: Nominal in [7, 8), half
+    // its points cross 8 m.
+    keys(&mut app, &rx, "sjjj");
     press(&mut app, &rx, KeyCode::Right);
     press(&mut app, &rx, KeyCode::Down);
     let s = screen(&mut app, 120, 36);
@@ -475,8 +476,13 @@ fn tree_moves_parent_sibling_and_sort() {
     keys(&mut app, &rx, "p");
     assert_eq!(app.tree.selected_node(), Some(first));
     keys(&mut app, &rx, "h");
+    // Weight (the default), path probability, cell, and round again.
     keys(&mut app, &rx, "s");
-    assert!(app.status.contains("sorted by cell"));
+    assert!(app.status.contains("ranked by path probability"), "{}", app.status);
+    keys(&mut app, &rx, "s");
+    assert!(app.status.contains("ranked by cell"), "{}", app.status);
+    keys(&mut app, &rx, "s");
+    assert!(app.status.contains("ranked by weight"), "{}", app.status);
     keys(&mut app, &rx, "g");
     assert_eq!(app.tree.selected, 0);
 }
@@ -576,9 +582,10 @@ fn selection_is_reverse_video_not_colour_alone() {
         .draw(|f| render::draw(f, &mut app, Theme { color: false }))
         .unwrap();
     let buffer = terminal.backend().buffer();
-    // The selected row is the first depth-1 node, row 3 of the screen.
+    // The selected row is the first depth-1 node, row 4 of the screen (under the legend and
+    // the Top Event).
     let reversed = (0..120u16).any(|x| {
-        buffer[(x, 3)]
+        buffer[(x, 4)]
             .modifier
             .contains(ratatui::style::Modifier::REVERSED)
     });

@@ -21,6 +21,14 @@ static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 pub enum JobKind {
     Map,
     Analysis,
+    /// The importance of each component event.
+    Importance,
+    /// Sampling the failure data for the band of P(TE by step k).
+    Uncertainty,
+    /// Confirming sequences by the continuous system.
+    Confirm,
+    /// Rounds of partition refinement.
+    Refine,
 }
 
 impl JobKind {
@@ -28,6 +36,10 @@ impl JobKind {
         match self {
             JobKind::Map => "map build",
             JobKind::Analysis => "BPA + forward",
+            JobKind::Importance => "importance",
+            JobKind::Uncertainty => "uncertainty",
+            JobKind::Confirm => "confirmation",
+            JobKind::Refine => "refinement",
         }
     }
 }

@@ -9,7 +9,7 @@ mod export;
 mod forward;
 mod maps;
 mod output;
-mod refine;
+pub(crate) mod refine;
 mod run;
 mod simulate;
 

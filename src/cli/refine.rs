@@ -224,14 +224,21 @@ fn refined_text(
     let mut doc: DocumentMut = original
         .parse()
         .map_err(|e| ExitError::Failure(format!("cannot edit {}: {e}", path.display())))?;
+    set_partitions(&mut doc, boundaries).map_err(|e| {
+        ExitError::Failure(format!("{}: {e}", path.display()))
+    })?;
+    Ok(doc.to_string())
+}
+
+/// Replaces each variable's partition in `doc` by its refined boundaries, comments kept.
+pub(crate) fn set_partitions(doc: &mut DocumentMut, boundaries: &[Vec<f64>]) -> Result<(), String> {
     let Some(tables) = doc
         .get_mut("variables")
         .and_then(Item::as_array_of_tables_mut)
     else {
-        return Err(ExitError::Failure(format!(
-            "{}: the variables are not [[variables]] tables; cannot write them refined",
-            path.display()
-        )));
+        return Err(
+            "the variables are not [[variables]] tables; cannot write them refined".to_string(),
+        );
     };
     for (table, list) in tables.iter_mut().zip(boundaries) {
         for key in ["lower", "upper", "cells", "refine"] {
@@ -243,5 +250,5 @@ fn refined_text(
         }
         table.insert("boundaries", Item::Value(Value::Array(array)));
     }
-    Ok(doc.to_string())
+    Ok(())
 }

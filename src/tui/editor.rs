@@ -154,6 +154,9 @@ pub enum FieldKind {
     Probability,
     /// A list typed whole as TOML (`[0, 0.5, 4, 20]`, or a list of tables); not stepped.
     List,
+    /// A span of time: a whole number of steps, or a time with its unit (`"40 s"`), stepped
+    /// by about a tenth of its steps.
+    Span,
 }
 
 /// One editable value of the document.
@@ -343,6 +346,14 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
     }
     if let Some(a) = item.get("analysis") {
         let k = root.key("analysis");
+        // Always offered: absent, it is the chart's horizon, and typing a value adds the key.
+        out.push(field(
+            k.key("mission_time"),
+            "Analysis",
+            "mission_time",
+            FieldKind::Span,
+            true,
+        ));
         for (key, kind) in [
             ("depth", FieldKind::Integer),
             ("truncation", FieldKind::Probability),
@@ -512,7 +523,7 @@ pub fn value_number(doc: &DocumentMut, key: &KeyPath) -> Option<f64> {
 /// Replaces the value at a key path, keeping its comments and spacing.
 pub fn set_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(), String> {
     if get(doc, key).is_none() {
-        return Err(format!("`{key}` is not in the scenario"));
+        return insert_value(doc, key, value);
     }
     let mut item = doc.as_item_mut();
     for segment in &key.0 {
@@ -531,6 +542,29 @@ pub fn set_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(
     Ok(())
 }
 
+/// Adds an optional key the scenario leaves out (`analysis.mission_time`) to its table, which
+/// must exist; any other missing key is refused.
+fn insert_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(), String> {
+    let missing = || format!("`{key}` is not in the scenario");
+    let (Some((Segment::Key(last), parent)), true) = (key.0.split_last(), key.0.len() > 1) else {
+        return Err(missing());
+    };
+    if last != "mission_time" {
+        return Err(missing());
+    }
+    let mut item = doc.as_item_mut();
+    for segment in parent {
+        item = match segment {
+            Segment::Key(k) => item.get_mut(k.as_str()),
+            Segment::Index(i) => item.get_mut(*i),
+        }
+        .ok_or_else(missing)?;
+    }
+    let table = item.as_table_like_mut().ok_or_else(missing)?;
+    table.insert(last, Item::Value(value));
+    Ok(())
+}
+
 /// Parses what the user typed into a TOML value for a field, or says why it cannot be one.
 pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
     let t = text.trim();
@@ -538,6 +572,15 @@ pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
         return Err("type a value".into());
     }
     match kind {
+        FieldKind::Span => {
+            let cleaned = t.replace('_', "");
+            if let Ok(n) = cleaned.parse::<i64>() {
+                return Ok(Value::from(n));
+            }
+            ccmt_engine::model::Span::parse(t)
+                .map(|_| Value::from(t.to_string()))
+                .map_err(|e| format!("`{t}`: {e}; give a number of steps (300) or a time with its unit (\"60 s\")"))
+        }
         FieldKind::Integer => {
             let cleaned = t.replace('_', "");
             cleaned
@@ -587,6 +630,10 @@ pub fn step(kind: FieldKind, x: f64, up: bool) -> Value {
         // Lists are typed, not stepped; the value stays.
         FieldKind::List => float_value(x),
         FieldKind::Integer => Value::from(x as i64 + if up { 1 } else { -1 }),
+        FieldKind::Span => {
+            let by = ((x / 10.0).round() as i64).max(1);
+            Value::from((x as i64 + if up { by } else { -by }).max(1))
+        }
         FieldKind::Probability => {
             let next = if x <= 0.0 {
                 if up { 1e-9 } else { 0.0 }

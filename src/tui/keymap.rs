@@ -16,6 +16,8 @@ pub enum Context {
     Editor,
     Tree,
     Grid,
+    /// The step-by-step BPA of the teaching view.
+    Teach,
     /// Help and messages over the panes. No global key applies there.
     Popup,
     /// A yes-or-no question over the panes.
@@ -25,11 +27,12 @@ pub enum Context {
 }
 
 impl Context {
-    pub const ALL: [Context; 7] = [
+    pub const ALL: [Context; 8] = [
         Context::Global,
         Context::Editor,
         Context::Tree,
         Context::Grid,
+        Context::Teach,
         Context::Popup,
         Context::Confirm,
         Context::Input,
@@ -41,6 +44,7 @@ impl Context {
             Context::Editor => "editor",
             Context::Tree => "tree",
             Context::Grid => "grid",
+            Context::Teach => "teach",
             Context::Popup => "popup",
             Context::Confirm => "confirm",
             Context::Input => "input",
@@ -53,6 +57,7 @@ impl Context {
             Context::Editor => "Scenario editor",
             Context::Tree => "Sequence tree",
             Context::Grid => "Cell grid",
+            Context::Teach => "BPA step by step",
             Context::Popup => "Help and messages",
             Context::Confirm => "Questions",
             Context::Input => "Typing a value or an answer",
@@ -108,6 +113,10 @@ actions! {
     ViewTree => "view_tree", Global, "show the sequence tree";
     ViewGrid => "view_grid", Global, "show the cell grid";
     ViewChart => "view_chart", Global, "show P(Top Event by step k)";
+    ViewImportance => "view_importance", Global, "show the importance of each component event";
+    ViewTeach => "view_teach", Global, "walk the BPA one depth at a time (for teaching)";
+    UncertaintyBand => "uncertainty_band", Global, "draw the 5–95 % band of the failure data on the chart";
+    Refine => "refine", Global, "refine the partition until the answer converges";
     EditorUp => "up", Editor, "previous field";
     EditorDown => "down", Editor, "next field";
     EditorTop => "top", Editor, "first field";
@@ -133,10 +142,15 @@ actions! {
     Search => "search", Tree, "search by cell vector or state name";
     NextMatch => "next_match", Tree, "next match";
     PrevMatch => "prev_match", Tree, "previous match";
-    Sort => "sort", Tree, "sort children by probability or by cell";
+    Sort => "sort", Tree, "rank children by weight, by path probability or by cell";
+    ConfirmVisible => "confirm_visible", Tree, "confirm the visible sequences by the continuous system";
     XAxis => "x_axis", Grid, "next variable across";
     YAxis => "y_axis", Grid, "next variable down";
     ConfigFilter => "config_filter", Grid, "show one configuration, or all";
+    TeachNext => "next_level", Teach, "search one depth further";
+    TeachBack => "previous_level", Teach, "back one depth";
+    TeachDown => "down", Teach, "scroll the candidates down";
+    TeachUp => "up", Teach, "scroll the candidates up";
     Yes => "yes", Confirm, "answer yes";
     No => "no", Confirm, "answer no";
     Close => "close", Popup, "close help or a message";

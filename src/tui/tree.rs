@@ -10,6 +10,8 @@ use ccmt_engine::map::Map;
 /// How siblings are ordered.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SortOrder {
+    /// Highest weight from the initial state first (the default: what a risk analyst ranks by).
+    Weight,
     /// Highest path probability first (the tree's own order).
     Probability,
     /// By cell: configuration, then region id.
@@ -44,6 +46,8 @@ pub struct TreeView {
     pub offset: usize,
     pub sort: SortOrder,
     pub search: Option<Search>,
+    /// Each node's weight, by node index, for ranking by weight (empty: the tree's order).
+    weights: Vec<f64>,
 }
 
 impl Default for TreeView {
@@ -53,8 +57,9 @@ impl Default for TreeView {
             rows: Vec::new(),
             selected: 0,
             offset: 0,
-            sort: SortOrder::Probability,
+            sort: SortOrder::Weight,
             search: None,
+            weights: Vec::new(),
         }
     }
 }
@@ -69,6 +74,20 @@ impl TreeView {
         self.rebuild(tree, map);
         if self.rows.len() > 1 {
             self.selected = 1;
+        }
+    }
+
+    /// The weights that ranking by weight reads, one per node of the next tree shown.
+    pub fn set_weights(&mut self, weights: Vec<f64>) {
+        self.weights = weights;
+    }
+
+    /// The next order of siblings: weight, path probability, cell, and round again.
+    pub fn next_sort(&self) -> SortOrder {
+        match self.sort {
+            SortOrder::Weight => SortOrder::Probability,
+            SortOrder::Probability => SortOrder::Cell,
+            SortOrder::Cell => SortOrder::Weight,
         }
     }
 
@@ -88,11 +107,17 @@ impl TreeView {
         let mut kids: Vec<u32> = ccmt_engine::report::children(tree, node)
             .map(|i| i as u32)
             .collect();
-        if self.sort == SortOrder::Cell {
-            kids.sort_by_key(|&i| {
+        match self.sort {
+            SortOrder::Cell => kids.sort_by_key(|&i| {
                 let cell = map.state_cell(tree.nodes[i as usize].state as usize);
                 (cell.config, cell.region)
-            });
+            }),
+            // A stable sort: equal weights keep the tree's order (by path probability).
+            SortOrder::Weight if self.weights.len() == tree.nodes.len() => {
+                let w = &self.weights;
+                kids.sort_by(|&a, &b| w[b as usize].total_cmp(&w[a as usize]));
+            }
+            SortOrder::Weight | SortOrder::Probability => {}
         }
         kids
     }

@@ -36,8 +36,11 @@ impl App {
             ));
             return;
         }
-        let Some(x) = editor::value_number(&self.document.doc, &field.key) else {
-            return;
+        let x = match editor::value_number(&self.document.doc, &field.key) {
+            Some(x) => x,
+            // A mission time given as a time ("60 s"), or left to the horizon: its steps.
+            None if field.kind == editor::FieldKind::Span => self.model.analysis.mission_steps as f64,
+            None => return,
         };
         let value = match field.step {
             Some(by) => editor::step_by(x, by, up),

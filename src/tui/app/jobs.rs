@@ -119,6 +119,7 @@ impl App {
             return;
         }
         self.cancel_jobs(Some(JobKind::Analysis));
+        self.cancel_figure_jobs();
         self.counters.analyses += 1;
         let model = Arc::clone(&self.model);
         let params = self.params();
@@ -189,6 +190,7 @@ impl App {
                 let n = analysis.tree.nodes.len();
                 let analysis = Arc::new(analysis);
                 if let Some(map) = &self.map {
+                    self.tree.set_weights(analysis.weights.node.clone());
                     self.tree.reset(&analysis.tree, map);
                 }
                 self.status = match &analysis.tree.stop {
@@ -200,6 +202,7 @@ impl App {
                 };
                 self.analysis = Some(analysis);
                 self.analysis_key = Some(key);
+                self.on_new_analysis();
             }
             Err(AnalysisError::Cancelled) => self.status = "analysis cancelled".into(),
             Err(e) => {

@@ -124,6 +124,15 @@ impl App {
                 self.view = View::Chart;
                 self.focus = Focus::Main;
             }
+            ViewImportance => self.show_importance(),
+            ViewTeach => self.open_teaching(),
+            UncertaintyBand => self.toggle_band(),
+            Refine => self.start_refine(),
+            ConfirmVisible => self.confirm_visible(),
+            TeachNext => self.teach_step(true),
+            TeachBack => self.teach_step(false),
+            TeachDown => self.teach_scroll(1),
+            TeachUp => self.teach_scroll(-1),
             EditorUp => self.move_field(-1),
             EditorDown => self.move_field(1),
             EditorTop => self.editor.selected = 0,
@@ -182,17 +191,14 @@ impl App {
             NextMatch => self.tree.next_match(tree, &map, true),
             PrevMatch => self.tree.next_match(tree, &map, false),
             Sort => {
-                let next = match self.tree.sort {
-                    SortOrder::Probability => SortOrder::Cell,
-                    SortOrder::Cell => SortOrder::Probability,
-                };
+                let next = self.tree.next_sort();
                 self.tree.set_sort(next, tree, &map);
                 self.status = format!(
-                    "children sorted by {}",
-                    if next == SortOrder::Cell {
-                        "cell"
-                    } else {
-                        "path probability"
+                    "children ranked by {}",
+                    match next {
+                        SortOrder::Weight => "weight (from the initial state, within the mission time)",
+                        SortOrder::Probability => "path probability (from the sequence's first cell)",
+                        SortOrder::Cell => "cell",
                     }
                 );
             }

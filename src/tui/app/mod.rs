@@ -4,11 +4,14 @@
 //! `editing` (the scenario editor and what an edit invalidates), `popups` (help, questions,
 //! prompts and messages) and `files` (save, open, export).
 
+pub mod confirm;
 mod editing;
+pub mod figures;
 mod files;
 mod jobs;
 mod keys;
 mod popups;
+pub mod teach;
 
 pub use jobs::AnalysisKey;
 pub use popups::{Pending, Popup, PromptFor};
@@ -45,6 +48,8 @@ pub enum AppEvent {
         key: AnalysisKey,
         result: Result<Analysis, AnalysisError>,
     },
+    /// A figure computed after the analysis (importance, uncertainty, confirmation, refinement).
+    Figures(figures::FiguresEvent),
     Tick,
 }
 
@@ -60,6 +65,10 @@ pub enum View {
     Tree,
     Grid,
     Chart,
+    /// The importance of each component event.
+    Importance,
+    /// The BPA one depth at a time, for teaching.
+    Teach,
 }
 
 /// The field being typed into.
@@ -136,6 +145,10 @@ pub struct App {
     pub tree_height: usize,
     /// The map cache's directory (`None`: no cache).
     pub cache: Option<PathBuf>,
+    /// Importance, uncertainty, confirmation and refinement.
+    pub figures: figures::Figures,
+    /// The step-by-step BPA of the teaching view.
+    pub teach: Option<teach::Teaching>,
     tx: Sender<AppEvent>,
 }
 
@@ -190,6 +203,8 @@ impl App {
             counters: Counters::default(),
             tree_height: 20,
             cache,
+            figures: figures::Figures::default(),
+            teach: None,
             tx,
         };
         app.start_map(false);
@@ -206,6 +221,7 @@ impl App {
                 result,
             } => self.on_map_done(job, identity, result),
             AppEvent::AnalysisDone { job, key, result } => self.on_analysis_done(job, key, result),
+            AppEvent::Figures(event) => self.on_figures(event),
         }
         self.jobs.retain(|j| !j.is_finished());
     }
@@ -217,7 +233,8 @@ impl App {
             Focus::Main => match self.view {
                 View::Tree => Context::Tree,
                 View::Grid => Context::Grid,
-                View::Chart => Context::Global,
+                View::Chart | View::Importance => Context::Global,
+                View::Teach => Context::Teach,
             },
             Focus::Detail => Context::Tree,
         }

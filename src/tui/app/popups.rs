@@ -16,6 +16,8 @@ pub enum Pending {
     Quit,
     Overwrite(PathBuf),
     Open(PathBuf),
+    /// Load the refined scenario of the last refinement into the editor.
+    LoadRefined,
 }
 
 /// What a prompt's answer is for.
@@ -109,6 +111,7 @@ impl App {
             Pending::Quit => self.quit = true,
             Pending::Overwrite(path) => self.write(&path),
             Pending::Open(path) => self.open_now(&path),
+            Pending::LoadRefined => self.load_refined(),
         }
     }
 

@@ -13,7 +13,7 @@ use super::{Theme, explain_note, focused};
 use crate::tui::app::{App, Focus, curve};
 use ccmt_engine::report::fmt_probability;
 
-const NOTE: &str = "Forward evolution P(k+1) = Q P(k) from the initial cell, with the Top Event absorbing: the probability of having reached it by step k. The dotted curve is the design before the last edit.";
+const NOTE: &str = "Forward evolution P(k+1) = Q P(k) from the initial cell, with the Top Event absorbing: the probability of having reached it by step k. The dotted curve is the design before the last edit. With the band on (u), the 5 % and 95 % curves come from sampling the failure data's error factors or bounds on the same map.";
 
 /// Probabilities below this are drawn at it.
 const FLOOR: f64 = 1e-16;
@@ -26,10 +26,37 @@ fn points(values: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The 5 and 95 % curves of the failure data's uncertainty, when the band is on and sampled
+/// for the analysis on screen.
+fn band_points(app: &App) -> Option<(Vec<(f64, f64)>, Vec<(f64, f64)>)> {
+    if !app.figures.band {
+        return None;
+    }
+    let Some(Ok(u)) = app.uncertainty() else {
+        return None;
+    };
+    let low: Vec<f64> = u.curve.iter().map(|q| q.p05).collect();
+    let high: Vec<f64> = u.curve.iter().map(|q| q.p95).collect();
+    Some((points(&low), points(&high)))
+}
+
+/// What the title says of the band.
+fn band_note(app: &App) -> String {
+    if !app.figures.band {
+        return String::new();
+    }
+    match app.uncertainty() {
+        Some(Ok(u)) => format!(" · 5–95 % band of {} samples", u.samples),
+        Some(Err(_)) => " · no band (see the status line)".to_string(),
+        None if !app.has_uncertain_data() => " · no band: no uncertain failure data".to_string(),
+        None => " · sampling the band…".to_string(),
+    }
+}
+
 pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let event = &app.model.top_events[0].name;
     let block = theme.block(
-        format!(" P({event} by step k) · forward evolution "),
+        format!(" P({event} by step k) · forward evolution{} ", band_note(app)),
         focused(app, Focus::Main),
     );
     let mut inner = block.inner(area);
@@ -59,7 +86,11 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     }
     let current = points(&values);
     let previous = app.previous_curve.as_deref().map(points);
-    let all = current.iter().chain(previous.iter().flatten());
+    let band = band_points(app);
+    let all = current
+        .iter()
+        .chain(previous.iter().flatten())
+        .chain(band.iter().flat_map(|(lo, hi)| lo.iter().chain(hi)));
     let lowest = all
         .clone()
         .map(|p| p.1)
@@ -103,6 +134,27 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 })
                 .data(prev),
         );
+    }
+    if let Some((low, high)) = &band {
+        let style = if theme.color {
+            Style::default().fg(Color::Yellow)
+        } else {
+            Style::default()
+        };
+        let at = |p: &Vec<(f64, f64)>| 10f64.powf(p.last().map_or(FLOOR.log10(), |p| p.1));
+        for (name, data) in [
+            (format!("95 %: {}", fmt_probability(at(high))), high),
+            (format!("5 %: {}", fmt_probability(at(low))), low),
+        ] {
+            datasets.push(
+                Dataset::default()
+                    .name(name)
+                    .marker(Marker::Dot)
+                    .graph_type(GraphType::Line)
+                    .style(style)
+                    .data(data),
+            );
+        }
     }
     let y_labels: Vec<Span<'_>> = [lowest, lowest / 2.0, 0.0]
         .iter()

@@ -140,6 +140,10 @@ fn node_lines<'a>(
         format!("Path probability {}", fmt_probability(n.path_probability)),
         theme.title(),
     ));
+    if let Some(a) = &app.analysis {
+        out.extend(super::figures::weight_lines(app, a, node, theme));
+        out.extend(super::figures::confirmation_lines(app, a, node, theme));
+    }
     out.push(Line::raw(""));
     out.push(Line::styled("The sequence", theme.title()));
     let path = tree.path(node);

@@ -44,6 +44,11 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             (Some(e), true) => format!("{}▏", e.input.value()),
             _ => doc::value_text(&app.document.doc, &field.key),
         };
+        let value = if value.is_empty() && field.kind == doc::FieldKind::Span {
+            format!("{} (horizon)", app.model.analysis.mission_steps)
+        } else {
+            value
+        };
         let label = format!("{live}{:<label_width$}", clip(&field.label, label_width));
         // Typing keeps the cursor's end of a long value (a list) in view.
         let text = if editing {

@@ -50,6 +50,13 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             ccmt_engine::jobs::JobKind::Analysis => {
                 format!("{} · elapsed {}", p.note, seconds(p.elapsed))
             }
+            _ => format!(
+                "{}/{} · {} · elapsed {} · ETA {eta}",
+                p.done,
+                p.known,
+                p.note,
+                seconds(p.elapsed)
+            ),
         };
         spans.push(Span::raw(detail));
         spans.push(Span::styled(

@@ -5,9 +5,12 @@
 mod chart;
 mod detail;
 mod editor;
+pub mod figures;
 mod grid;
+mod importance;
 mod jobs;
 mod popup;
+mod teach;
 mod tree;
 
 use ratatui::Frame;
@@ -118,14 +121,28 @@ pub fn draw(frame: &mut Frame<'_>, app: &mut App, theme: Theme) {
         return;
     }
     let jobs_height = jobs::height(app);
+    let warning = app.artifact_warning();
     let [header, body, status, keys] = Layout::vertical([
-        Constraint::Length(1),
+        Constraint::Length(1 + u16::from(warning.is_some())),
         Constraint::Min(10),
         Constraint::Length(jobs_height),
         Constraint::Length(1),
     ])
     .areas(area);
     render_header(frame, app, theme, header);
+    if let Some(warning) = warning {
+        let [_, line] =
+            Layout::vertical([Constraint::Length(1), Constraint::Length(1)]).areas(header);
+        frame.render_widget(Paragraph::new(warning).style(theme.warn()), line);
+    }
+    if app.view == View::Teach {
+        // The whole body, for a projector.
+        teach::render(frame, app, theme, body);
+        jobs::render(frame, app, theme, status);
+        render_keybar(frame, app, theme, keys);
+        popup::render(frame, app, theme, area);
+        return;
+    }
     let editor_width = 34.min(body.width / 3);
     if body.width >= 140 {
         let [left, main, right] = Layout::horizontal([
@@ -157,6 +174,8 @@ fn render_main(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         View::Tree => tree::render(frame, app, theme, area),
         View::Grid => grid::render(frame, app, theme, area),
         View::Chart => chart::render(frame, app, theme, area),
+        View::Importance => importance::render(frame, app, theme, area),
+        View::Teach => teach::render(frame, app, theme, area),
     }
 }
 
@@ -183,6 +202,9 @@ fn render_header(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     } else {
         Span::styled("no results", theme.dim())
     });
+    if app.analysis_is_current() {
+        spans.extend(figures::header_coverage(app, theme));
+    }
     if app.document.is_dirty() {
         spans.push(Span::styled(" · [modified]", theme.warn()));
     }
@@ -214,6 +236,7 @@ fn keybar_actions(context: Context, editing: bool) -> Vec<Action> {
             Sort,
         ],
         Context::Grid => vec![XAxis, YAxis, ConfigFilter],
+        Context::Teach => vec![TeachNext, TeachBack, TeachDown, ViewTree],
         Context::Global | Context::Popup | Context::Confirm | Context::Input => vec![],
     };
     list.extend([
@@ -260,6 +283,10 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 Action::XAxis => "across",
                 Action::YAxis => "down",
                 Action::ConfigFilter => "config",
+                Action::TeachNext => "next depth",
+                Action::TeachBack => "back",
+                Action::TeachDown => "scroll",
+                Action::ViewTree => "tree",
                 Action::FocusNext => "pane",
                 Action::ViewGrid => "grid",
                 Action::BuildMap => "map",
@@ -276,7 +303,7 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             let Some(key) = app.keymap.keys(a).first() else {
                 continue;
             };
-            let label = if matches!(a, Action::EditorDown | Action::TreeDown) {
+            let label = if matches!(a, Action::EditorDown | Action::TreeDown | Action::TeachDown) {
                 "j/k".to_string()
             } else {
                 key.to_string()

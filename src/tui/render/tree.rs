@@ -7,12 +7,16 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 
-use super::{Theme, explain_note, focused};
+use ratatui::layout::{Constraint, Layout};
+
+use super::{Theme, explain_note, figures, focused};
+use crate::tui::app::confirm::Mark;
+use crate::tui::tree::SortOrder;
 use crate::tui::app::{App, Focus};
 use ccmt_engine::bpa::ROOT;
 use ccmt_engine::report::{children, fmt_probability};
 
-const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root. Paths below ε are pruned and not shown.";
+const NOTE: &str = "Each node is a cell from which the Top Event is reached along the path to the root. P is the probability of the step towards the parent (q = h × g); path is the product up to the root, given a start in the node's cell. weight is the probability that the system, started as the scenario says, enters the Top Event within the mission time through exactly that sequence: the figure to rank risks by. Paths below ε are pruned and not shown.";
 
 pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     let stale = if app.analysis.is_some() && !app.analysis_is_current() {
@@ -22,8 +26,13 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     };
     let title = match &app.analysis {
         Some(a) => format!(
-            " Sequence tree · {} nodes · K={} ε={}{stale} ",
+            " Sequence tree · {} nodes · ranked by {} · K={} ε={}{stale} ",
             a.tree.nodes.len(),
+            match app.tree.sort {
+                SortOrder::Weight => "weight",
+                SortOrder::Probability => "path",
+                SortOrder::Cell => "cell",
+            },
             a.params.depth,
             fmt_probability(a.params.truncation)
         ),
@@ -46,6 +55,15 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     };
     let tree = &analysis.tree;
     let space = map.space();
+    if inner.height > 3 {
+        let [top, rest] =
+            Layout::vertical([Constraint::Length(1), Constraint::Min(1)]).areas(inner);
+        frame.render_widget(
+            Paragraph::new(figures::legend(&app.model, &analysis)).style(theme.dim()),
+            top,
+        );
+        inner = rest;
+    }
     let height = inner.height as usize;
     app.tree_height = height;
     app.tree.scroll_into_view(height);
@@ -94,6 +112,9 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             };
             spans.push(Span::styled(prefix, theme.dim()));
             spans.push(Span::raw(marker));
+            if let Some(mark) = app.mark(row.node) {
+                spans.push(Span::styled(format!("{} ", mark.glyph()), mark_style(mark, theme)));
+            }
             let cell = map.state_cell(n.state as usize);
             let vector = space.vector(cell).to_string();
             let style = if matches.contains(&row.node) {
@@ -107,6 +128,9 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
                 fmt_probability(n.step_probability),
                 fmt_probability(n.path_probability)
             )));
+            if let Some(&w) = analysis.weights.node.get(row.node as usize) {
+                spans.push(Span::raw(format!("  weight={}", fmt_probability(w))));
+            }
             if has_children && !app.tree.is_expanded(row.node) {
                 spans.push(Span::styled(format!("  (+{})", n.child_count), theme.dim()));
             }
@@ -118,4 +142,13 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         lines.push(line);
     }
     frame.render_widget(Paragraph::new(lines), inner);
+}
+
+/// A verdict's colour; the glyph carries the meaning without it.
+fn mark_style(mark: Mark, theme: Theme) -> ratatui::style::Style {
+    match mark {
+        Mark::Confirmed => theme.good(),
+        Mark::Artifact => theme.error(),
+        Mark::Inconclusive | Mark::Pending => theme.dim(),
+    }
 }
