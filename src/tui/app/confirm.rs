@@ -377,9 +377,10 @@ impl App {
             .as_deref()
             .and_then(Path::file_stem)
             .map_or("scenario".to_string(), |s| s.to_string_lossy().to_string());
+        let beside = self.document.base_dir.join(format!("{stem}-refined.toml"));
         self.prompt(
             "Save the refined scenario as (Esc: keep it unsaved)",
-            &format!("{stem}-refined.toml"),
+            &beside.display().to_string(),
             PromptFor::SaveAs,
         );
     }

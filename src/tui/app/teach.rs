@@ -45,6 +45,11 @@ impl Level {
     pub fn pruned(&self) -> usize {
         self.candidates.len() - self.kept.len()
     }
+
+    /// Σ path probability of the pruned candidates: what ε costs at this depth.
+    pub fn pruned_probability(&self) -> f64 {
+        self.candidates.iter().filter(|c| !c.kept).map(|c| c.path).sum()
+    }
 }
 
 /// A walk through the levels of one analysis.

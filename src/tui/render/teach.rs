@@ -81,7 +81,10 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
                 Span::styled(format!("✓ {} kept", level.kept.len()), theme.good()),
                 Span::raw(" (path ≥ ε), "),
                 Span::styled(format!("✗ {} pruned", level.pruned()), theme.warn()),
-                Span::raw(" (path < ε)"),
+                Span::raw(format!(
+                    " (path < ε, Σ {})",
+                    fmt_probability(level.pruned_probability())
+                )),
             ]),
         ]),
         head,
@@ -136,7 +139,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         .iter()
         .map(|l| {
             let r = if l.exact > 0.0 { l.kept_probability / l.exact } else { 1.0 };
-            format!("d{} {:.1}%", l.depth, 100.0 * r)
+            format!("d{} {:.2}%", l.depth, 100.0 * r)
         })
         .collect();
     let last = if shown == t.levels.len() {
@@ -158,11 +161,12 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     frame.render_widget(
         Paragraph::new(vec![
             Line::raw(format!(
-                "Coverage {} {:.1}% · Σ kept path {} of exact {}",
+                "Coverage {} {:.2}% · Σ kept {} of exact {} to depth {}",
                 bar(ratio, 12),
                 100.0 * ratio,
                 fmt_probability(kept),
-                fmt_probability(exact)
+                fmt_probability(exact),
+                t.levels.len()
             )),
             Line::raw(format!("  per depth: {}", per_depth.join(" · "))),
             last,
