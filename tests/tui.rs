@@ -478,7 +478,11 @@ fn tree_moves_parent_sibling_and_sort() {
     keys(&mut app, &rx, "h");
     // Weight (the default), path probability, cell, and round again.
     keys(&mut app, &rx, "s");
-    assert!(app.status.contains("ranked by path probability"), "{}", app.status);
+    assert!(
+        app.status.contains("ranked by path probability"),
+        "{}",
+        app.status
+    );
     keys(&mut app, &rx, "s");
     assert!(app.status.contains("ranked by cell"), "{}", app.status);
     keys(&mut app, &rx, "s");

@@ -145,7 +145,10 @@ fn the_tree_ranks_by_weight_and_the_kept_weights_sum_to_the_header_coverage() {
     let a = app.analysis.clone().unwrap();
     let rows = depth_one(&app);
     let w: Vec<f64> = rows.iter().map(|&n| a.weights.node[n as usize]).collect();
-    assert!(w.windows(2).all(|p| p[0] >= p[1]), "ranked by weight: {w:?}");
+    assert!(
+        w.windows(2).all(|p| p[0] >= p[1]),
+        "ranked by weight: {w:?}"
+    );
     // By path probability the tree's own order comes back, which differs here: [8 1] has the
     // lowest path probability of the four and by far the highest weight.
     keys(&mut app, &rx, "s");
@@ -160,12 +163,21 @@ fn the_tree_ranks_by_weight_and_the_kept_weights_sum_to_the_header_coverage() {
     // exact figure is P(TE by T) of forward evolution: the curve at T less the curve at 0.
     let cover = a.weights.coverage;
     let kept: f64 = w.iter().sum();
-    assert!((kept - cover.kept).abs() <= 1e-12 * cover.kept.max(1e-300), "{kept} vs {cover:?}");
+    assert!(
+        (kept - cover.kept).abs() <= 1e-12 * cover.kept.max(1e-300),
+        "{kept} vs {cover:?}"
+    );
     let curve = ccmt::tui::app::curve(&a);
     let t = a.weights.mission_steps;
-    assert!((cover.exact - (curve[t] - curve[0])).abs() < 1e-12, "{cover:?}");
+    assert!(
+        (cover.exact - (curve[t] - curve[0])).abs() < 1e-12,
+        "{cover:?}"
+    );
     let s = screen(&mut app, 120, 36);
-    assert!(s.contains("weight: from the initial state, within 90 s"), "{s}");
+    assert!(
+        s.contains("weight: from the initial state, within 90 s"),
+        "{s}"
+    );
     assert!(s.contains("ranked by path"), "{s}");
     assert!(s.contains("P(TE ≤ 90 s)"), "{s}");
     let first = &a.tree.nodes[rows[0] as usize];
@@ -185,11 +197,18 @@ fn the_mission_time_is_a_live_field_that_reruns_the_weights_never_the_simulator(
     settle(&mut app, &rx);
     let map = app.map.clone().unwrap();
     let counters = app.counters;
-    assert_eq!(app.analysis.as_ref().unwrap().weights.mission_steps, 90, "the horizon");
+    assert_eq!(
+        app.analysis.as_ref().unwrap().weights.mission_steps,
+        90,
+        "the horizon"
+    );
     // Absent from the file, it is added when typed.
     type_into(&mut app, &rx, "analysis.mission_time", "30");
     assert!(app.editor.editing.is_none(), "{:?}", app.editor.editing);
-    assert!(Arc::ptr_eq(&map, app.map.as_ref().unwrap()), "the map is not rebuilt");
+    assert!(
+        Arc::ptr_eq(&map, app.map.as_ref().unwrap()),
+        "the map is not rebuilt"
+    );
     assert_eq!(app.counters.map_builds, counters.map_builds);
     assert_eq!(app.counters.map_resumes, counters.map_resumes);
     assert_eq!(app.counters.analyses, counters.analyses + 1);
@@ -198,7 +217,11 @@ fn the_mission_time_is_a_live_field_that_reruns_the_weights_never_the_simulator(
     assert_eq!(a.weights.mission_steps, 30);
     let curve = ccmt::tui::app::curve(&a);
     assert!((a.weights.coverage.exact - (curve[30] - curve[0])).abs() < 1e-12);
-    assert!(app.document.text().contains("mission_time = 30"), "{}", app.document.text());
+    assert!(
+        app.document.text().contains("mission_time = 30"),
+        "{}",
+        app.document.text()
+    );
     // A time in the scenario's unit (dt = 1 s), and a step up by a tenth.
     type_into(&mut app, &rx, "analysis.mission_time", "45 s");
     assert_eq!(app.analysis.as_ref().unwrap().weights.mission_steps, 45);
@@ -207,7 +230,14 @@ fn the_mission_time_is_a_live_field_that_reruns_the_weights_never_the_simulator(
     assert!(app.document.text().contains("mission_time = 50"));
     // Nonsense is refused where it is typed, saying what is valid.
     type_into(&mut app, &rx, "analysis.mission_time", "soon");
-    let problem = app.editor.editing.as_ref().unwrap().problem.clone().unwrap();
+    let problem = app
+        .editor
+        .editing
+        .as_ref()
+        .unwrap()
+        .problem
+        .clone()
+        .unwrap();
     assert!(problem.contains("a number of steps"), "{problem}");
     assert_eq!(app.model.analysis.mission_steps, 50);
     assert!(Arc::ptr_eq(&map, app.map.as_ref().unwrap()));
@@ -220,17 +250,28 @@ fn the_importance_view_agrees_with_the_weights_and_is_computed_only_when_shown()
     let path = drift_with(&dir, &[("[analysis]\n", "[analysis]\nmission_time = 10\n")]);
     let (mut app, rx) = open(&path);
     settle(&mut app, &rx);
-    assert!(app.importance().is_none(), "not computed while the view is closed");
+    assert!(
+        app.importance().is_none(),
+        "not computed while the view is closed"
+    );
     keys(&mut app, &rx, "4");
     assert_eq!(app.view, View::Importance);
     let a = app.analysis.clone().unwrap();
     let table = app.importance().unwrap().as_ref().unwrap().clone();
     // R is P(TE by T) by the importance code's own forward evolution; the weights compute it
     // apart.
-    assert!((table.risk - a.weights.coverage.exact).abs() < 1e-12, "{}", table.risk);
+    assert!(
+        (table.risk - a.weights.coverage.exact).abs() < 1e-12,
+        "{}",
+        table.risk
+    );
     // Every possible change of the governor: Nominal → Degraded, Nominal → Failed,
     // Degraded → Failed.
-    let events: Vec<(u32, u32)> = table.events.iter().map(|e| (e.event.from, e.event.to)).collect();
+    let events: Vec<(u32, u32)> = table
+        .events
+        .iter()
+        .map(|e| (e.event.from, e.event.to))
+        .collect();
     assert_eq!(events, vec![(0, 1), (0, 2), (1, 2)]);
     for e in &table.events {
         assert!((e.birnbaum - (e.certain - e.impossible)).abs() < 1e-15);
@@ -240,7 +281,11 @@ fn the_importance_view_agrees_with_the_weights_and_is_computed_only_when_shown()
     snapshot!("importance", s);
     // An edit re-runs it while the view is open.
     app.focus = Focus::Editor;
-    let field = app.fields.iter().position(|f| f.label == "P Nominal → Degraded").unwrap();
+    let field = app
+        .fields
+        .iter()
+        .position(|f| f.label == "P Nominal → Degraded")
+        .unwrap();
     app.editor.selected = field;
     keys(&mut app, &rx, "l");
     let again = app.importance().unwrap().as_ref().unwrap();
@@ -253,7 +298,10 @@ fn the_uncertainty_band_brackets_the_curve_and_is_reproducible() {
     let dir = tempfile::tempdir().unwrap();
     let path = drift_with(
         &dir,
-        &[("[\"rest\", 1e-3, 1e-4]", "[\"rest\", { value = 1e-3, error_factor = 3 }, 1e-4]")],
+        &[(
+            "[\"rest\", 1e-3, 1e-4]",
+            "[\"rest\", { value = 1e-3, error_factor = 3 }, 1e-4]",
+        )],
     );
     let (mut app, rx) = open(&path);
     settle(&mut app, &rx);
@@ -267,7 +315,10 @@ fn the_uncertainty_band_brackets_the_curve_and_is_reproducible() {
     // the curve at the value lies between the 5 and 95 % points.
     for (k, (q, &p)) in u.curve.iter().zip(&curve).enumerate() {
         assert!(q.p05 <= q.p50 && q.p50 <= q.p95, "step {k}: {q:?}");
-        assert!(q.p05 <= p * (1.0 + 1e-9) && p <= q.p95 * (1.0 + 1e-9), "step {k}: {p} {q:?}");
+        assert!(
+            q.p05 <= p * (1.0 + 1e-9) && p <= q.p95 * (1.0 + 1e-9),
+            "step {k}: {p} {q:?}"
+        );
     }
     assert!(u.curve[30].p95 > u.curve[30].p05, "a band, not a line");
     let s = screen(&mut app, 120, 36);
@@ -339,11 +390,22 @@ fn where_the_chain_diffuses_the_rows_are_artifacts_and_the_header_warns() {
     settle(&mut app, &rx);
     keys(&mut app, &rx, "v");
     let first = depth_one(&app)[0];
-    assert_eq!(app.mark(first), Some(Mark::Artifact), "{:?}", app.confirmation(first));
+    assert_eq!(
+        app.mark(first),
+        Some(Mark::Artifact),
+        "{:?}",
+        app.confirmation(first)
+    );
     let warning = app.artifact_warning().expect("a warning");
     assert!(warning.contains("press R to refine"), "{warning}");
     let s = screen(&mut app, 120, 36);
-    assert!(s.lines().nth(1).unwrap().contains("artifacts of the partition carry"), "{s}");
+    assert!(
+        s.lines()
+            .nth(1)
+            .unwrap()
+            .contains("artifacts of the partition carry"),
+        "{s}"
+    );
     assert!(s.contains("✗ [9 1]") || s.contains("✗ [8 1]"), "{s}");
 }
 
@@ -358,12 +420,23 @@ fn refinement_reports_its_rounds_and_loads_and_saves_the_refined_scenario() {
     let Some(Ok(r)) = &app.figures.refine.result else {
         panic!("{:?} {:?}", app.figures.refine.result, app.popup);
     };
-    assert_eq!(rounds, r.rounds.len(), "every round was reported as it ended");
-    assert!(matches!(app.popup, Some(Popup::Confirm { .. })), "{:?}", app.popup);
+    assert_eq!(
+        rounds,
+        r.rounds.len(),
+        "every round was reported as it ended"
+    );
+    assert!(
+        matches!(app.popup, Some(Popup::Confirm { .. })),
+        "{:?}",
+        app.popup
+    );
     keys(&mut app, &rx, "y");
     let text = app.document.text();
     assert!(text.contains("boundaries = ["), "{text}");
-    assert!(text.starts_with("# An analytic scenario"), "comments are kept");
+    assert!(
+        text.starts_with("# An analytic scenario"),
+        "comments are kept"
+    );
     assert!(app.document.is_dirty());
     // The save prompt names a new file beside the scenario; Enter writes it there.
     let Some(Popup::Prompt { input, .. }) = &app.popup else {
@@ -374,7 +447,12 @@ fn refinement_reports_its_rounds_and_loads_and_saves_the_refined_scenario() {
     press(&mut app, &rx, KeyCode::Enter);
     let saved = std::fs::read_to_string(&target).unwrap();
     assert_eq!(saved, text);
-    assert!(!std::fs::read_to_string(&path).unwrap().contains("boundaries"), "the original stays");
+    assert!(
+        !std::fs::read_to_string(&path)
+            .unwrap()
+            .contains("boundaries"),
+        "the original stays"
+    );
     settle(&mut app, &rx);
     assert!(app.map_is_current() && app.analysis_is_current());
 }
@@ -411,7 +489,11 @@ fn the_step_by_step_bpa_keeps_exactly_the_tree_of_the_search() {
         let t = app.teach.clone().unwrap();
         assert!(t.problem.is_none(), "{:?}", t.problem);
         assert!(a.tree.stop.is_none());
-        assert_eq!(teaching_sequences(&t), tree_sequences(&a.tree), "{scenario}");
+        assert_eq!(
+            teaching_sequences(&t),
+            tree_sequences(&a.tree),
+            "{scenario}"
+        );
         let kept: usize = t.levels.iter().map(|l| l.kept.len()).sum();
         assert_eq!(kept, a.tree.nodes.len());
         // Pruned counts and kept path sums per depth as the search counted them.
@@ -425,7 +507,12 @@ fn the_step_by_step_bpa_keeps_exactly_the_tree_of_the_search() {
         // Path probabilities bit for bit: a node's is its parent's times q in both.
         let mut by_sequence = std::collections::HashMap::new();
         for n in 0..a.tree.nodes.len() as u32 {
-            let seq: Vec<u64> = a.tree.path(n).iter().map(|&i| a.tree.nodes[i as usize].state).collect();
+            let seq: Vec<u64> = a
+                .tree
+                .path(n)
+                .iter()
+                .map(|&i| a.tree.nodes[i as usize].state)
+                .collect();
             by_sequence.insert(seq, a.tree.nodes[n as usize].path_probability);
         }
         for l in &t.levels {
@@ -450,7 +537,10 @@ fn the_step_by_step_bpa_walks_one_depth_at_a_time_at_80_by_24() {
     keys(&mut app, &rx, "5");
     assert_eq!(app.teach.as_ref().unwrap().shown, 1);
     let s = screen(&mut app, 80, 24);
-    assert!(s.contains("Depth 1: the cells that enter End of track in one step."), "{s}");
+    assert!(
+        s.contains("Depth 1: the cells that enter End of track in one step."),
+        "{s}"
+    );
     assert!(s.contains("✓ 4 kept"), "{s}");
     snapshot!("teach_depth_1", s);
     press(&mut app, &rx, KeyCode::Char(' '));
@@ -472,7 +562,9 @@ fn the_step_by_step_bpa_walks_one_depth_at_a_time_at_80_by_24() {
     // The coverage ends at the tree's.
     let (kept, exact) = t.coverage();
     let tree = &app.analysis.as_ref().unwrap().tree;
-    assert!((kept - tree.coverage.kept).abs() < 1e-12 && (exact - tree.coverage.exact).abs() < 1e-12);
+    assert!(
+        (kept - tree.coverage.kept).abs() < 1e-12 && (exact - tree.coverage.exact).abs() < 1e-12
+    );
     keys(&mut app, &rx, "1");
     assert_eq!(app.view, View::Tree);
 }

@@ -224,9 +224,8 @@ fn refined_text(
     let mut doc: DocumentMut = original
         .parse()
         .map_err(|e| ExitError::Failure(format!("cannot edit {}: {e}", path.display())))?;
-    set_partitions(&mut doc, boundaries).map_err(|e| {
-        ExitError::Failure(format!("{}: {e}", path.display()))
-    })?;
+    set_partitions(&mut doc, boundaries)
+        .map_err(|e| ExitError::Failure(format!("{}: {e}", path.display())))?;
     Ok(doc.to_string())
 }
 

@@ -37,13 +37,20 @@ drive_wait 'results current' 60
 drive_wait 'Sequence tree · 129 nodes · K=2 ε=1e-8'
 
 echo "2. open a node and read its ranges and brake state"
-# The second depth-1 node, [4 1 1 125 1 1 2], then its first child.
-drive_keys j l j
+# Ranked by path probability, the second depth-1 node, [4 1 1 125 1 1 2], then its first child.
+drive_keys s
+drive_wait 'ranked by path'
+drive_keys g j j l j
 drive_wait 'Cell \[4 1 1 123 1 1 2\]  · 2 steps to Collision'
 drive_wait 'Fwd Vel\. +\[12, 16\) m/s'
 drive_wait 'x-Pos +\[488, 492\) m'
 drive_wait 'Brake State +Minor Brake Fault'
 drive_wait 'Controller mode at the centre: Light brake'
+
+echo "2b. the uncertainty band of the paper's error factors on the chart"
+drive_keys 3 u
+drive_wait '5–95 % band of 200 samples' 60
+drive_keys 1
 
 echo "3. change the truncation and see the tree change"
 drive_keys BTab G l
@@ -75,6 +82,24 @@ drive_wait 'needs at least 80×24'
 drive_resize 120 40
 drive_wait 'Sequence tree'
 drive_keys C-c
+[ "$(exit_status 5)" = 0 ] || drive_fail "exit status $(cat "$status_file")"
+drive_restored
+
+echo "7. the risk views on the drift: weights, importance, confirmation, BPA step by step"
+start tui "$root/scenarios/drift-analytic.toml"
+drive_wait 'results current' 60
+drive_wait 'weight: from the initial state, within 90 s'
+drive_wait '\[8 1\]  P=0\.5  path=0\.5  weight=0\.9836'
+drive_keys 4
+drive_wait 'Governor: Nominal → Degraded' 60
+drive_keys 5
+drive_wait 'Depth 1: the cells that enter End of track in one step'
+drive_keys Space
+drive_wait 'Depth 2: one step before each of the 4 kept cells of depth 1'
+drive_keys 1 v
+drive_wait '✓ \[8 1\]' 60
+drive_wait 'confirmed by the simulator' 60
+drive_keys q
 [ "$(exit_status 5)" = 0 ] || drive_fail "exit status $(cat "$status_file")"
 drive_restored
 

@@ -17,7 +17,9 @@ use super::figures::FiguresEvent;
 use super::{AnalysisKey, App, AppEvent, Pending, Popup, PromptFor};
 use crate::tui::keymap::Action;
 use ccmt_engine::bpa::ROOT;
-use ccmt_engine::confirm::{self, Check, ConfirmError, ConfirmRequest, ConfirmResult, Confirmation, Verdict};
+use ccmt_engine::confirm::{
+    self, Check, ConfirmError, ConfirmRequest, ConfirmResult, Confirmation, Verdict,
+};
 use ccmt_engine::jobs::{Analysis, Job, JobControl, JobKind};
 use ccmt_engine::map::Map;
 use ccmt_engine::markov::Chain;
@@ -133,7 +135,12 @@ impl App {
         let analysis = self.analysis.as_ref()?;
         let (mut all, mut artifacts) = (0.0, 0.0);
         for (&node, c) in &self.figures.confirm.done {
-            let w = analysis.weights.node.get(node as usize).copied().unwrap_or(0.0);
+            let w = analysis
+                .weights
+                .node
+                .get(node as usize)
+                .copied()
+                .unwrap_or(0.0);
             all += w;
             if c.verdict == Verdict::Artifact {
                 artifacts += w;
@@ -305,7 +312,10 @@ impl App {
             };
             control.set(0, rounds, 0, "round 1: mapping");
             let result = refine::refine(&parsed, &settings, Some(&control.cancel), &mut report);
-            let _ = tx.send(AppEvent::Figures(FiguresEvent::RefineDone { job: id, result }));
+            let _ = tx.send(AppEvent::Figures(FiguresEvent::RefineDone {
+                job: id,
+                result,
+            }));
         });
         self.figures.refine = RefineState {
             latest_job: job.id,

@@ -39,7 +39,9 @@ impl App {
         let x = match editor::value_number(&self.document.doc, &field.key) {
             Some(x) => x,
             // A mission time given as a time ("60 s"), or left to the horizon: its steps.
-            None if field.kind == editor::FieldKind::Span => self.model.analysis.mission_steps as f64,
+            None if field.kind == editor::FieldKind::Span => {
+                self.model.analysis.mission_steps as f64
+            }
             None => return,
         };
         let value = match field.step {

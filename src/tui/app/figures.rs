@@ -110,7 +110,10 @@ impl App {
 
     /// Whether the scenario's failure data carry error factors or bounds.
     pub fn has_uncertain_data(&self) -> bool {
-        self.model.components.iter().any(|c| !c.uncertain.is_empty())
+        self.model
+            .components
+            .iter()
+            .any(|c| !c.uncertain.is_empty())
     }
 
     pub(super) fn on_figures(&mut self, event: FiguresEvent) {
@@ -280,13 +283,16 @@ impl App {
         self.cancel_jobs(Some(JobKind::Confirm));
     }
 
-    /// A new analysis is on screen: its band is sampled when the band is on, and a teaching
-    /// walk of the older tree is closed.
+    /// A new analysis is on screen: its importance and band follow when their views are on,
+    /// and a teaching walk of the older tree starts again on the new one (or is dropped when
+    /// its view is not shown).
     pub(super) fn on_new_analysis(&mut self) {
         self.start_importance();
         self.start_band();
-        if self.teach.is_some() {
+        if self.view == super::View::Teach {
             self.open_teaching();
+        } else {
+            self.teach = None;
         }
     }
 }

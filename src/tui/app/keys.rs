@@ -196,8 +196,10 @@ impl App {
                 self.status = format!(
                     "children ranked by {}",
                     match next {
-                        SortOrder::Weight => "weight (from the initial state, within the mission time)",
-                        SortOrder::Probability => "path probability (from the sequence's first cell)",
+                        SortOrder::Weight =>
+                            "weight (from the initial state, within the mission time)",
+                        SortOrder::Probability =>
+                            "path probability (from the sequence's first cell)",
                         SortOrder::Cell => "cell",
                     }
                 );

@@ -48,7 +48,11 @@ impl Level {
 
     /// Σ path probability of the pruned candidates: what ε costs at this depth.
     pub fn pruned_probability(&self) -> f64 {
-        self.candidates.iter().filter(|c| !c.kept).map(|c| c.path).sum()
+        self.candidates
+            .iter()
+            .filter(|c| !c.kept)
+            .map(|c| c.path)
+            .sum()
     }
 }
 
@@ -98,7 +102,12 @@ impl Teaching {
 
 /// Every level of the search from Top Event `event`, to depth `depth`, keeping paths of at
 /// least `truncation`; `None` when it would look at more than `TEACH_EDGE_LIMIT` edges.
-pub fn levels(chain: &Chain<'_>, event: usize, depth: usize, truncation: f64) -> Option<Vec<Level>> {
+pub fn levels(
+    chain: &Chain<'_>,
+    event: usize,
+    depth: usize,
+    truncation: f64,
+) -> Option<Vec<Level>> {
     let keep = |p: f64| p > 0.0 && p >= truncation;
     let exact: Vec<f64> = chain
         .first_passage(event, depth)
@@ -183,7 +192,8 @@ impl App {
             self.analysis_key.clone(),
         ) else {
             self.teach = None;
-            self.status = "no tree yet: the step-by-step BPA opens once the analysis is done".into();
+            self.status =
+                "no tree yet: the step-by-step BPA opens once the analysis is done".into();
             return;
         };
         if self.teach.as_ref().is_some_and(|t| t.key == key) {

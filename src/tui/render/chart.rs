@@ -26,9 +26,12 @@ fn points(values: &[f64]) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// A curve as the chart draws it: (step, log10 P).
+type Points = Vec<(f64, f64)>;
+
 /// The 5 and 95 % curves of the failure data's uncertainty, when the band is on and sampled
 /// for the analysis on screen.
-fn band_points(app: &App) -> Option<(Vec<(f64, f64)>, Vec<(f64, f64)>)> {
+fn band_points(app: &App) -> Option<(Points, Points)> {
     if !app.figures.band {
         return None;
     }
@@ -56,7 +59,10 @@ fn band_note(app: &App) -> String {
 pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let event = &app.model.top_events[0].name;
     let block = theme.block(
-        format!(" P({event} by step k) · forward evolution{} ", band_note(app)),
+        format!(
+            " P({event} by step k) · forward evolution{} ",
+            band_note(app)
+        ),
         focused(app, Focus::Main),
     );
     let mut inner = block.inner(area);

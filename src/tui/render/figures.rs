@@ -22,7 +22,9 @@ pub fn mission_text(model: &Model, steps: usize) -> String {
 /// The tree's legend: which figure is which, in words.
 pub fn legend(model: &Model, analysis: &Analysis) -> String {
     let mission = mission_text(model, analysis.weights.mission_steps);
-    format!("weight: from the initial state, within {mission} · path: from the sequence's first cell")
+    format!(
+        "weight: from the initial state, within {mission} · path: from the sequence's first cell"
+    )
 }
 
 /// The header's coverage: P(TE by T), the share the kept tree carries, and the part that
@@ -69,7 +71,12 @@ pub fn weight_lines<'a>(app: &App, analysis: &Analysis, node: u32, theme: Theme)
 
 /// The Detail's confirmation figures for a node: the verdict, both checks by the simulator
 /// against the chain's figures, and their ratio.
-pub fn confirmation_lines<'a>(app: &App, analysis: &Analysis, node: u32, theme: Theme) -> Vec<Line<'a>> {
+pub fn confirmation_lines<'a>(
+    app: &App,
+    analysis: &Analysis,
+    node: u32,
+    theme: Theme,
+) -> Vec<Line<'a>> {
     let Some(mark) = app.mark(node) else {
         return vec![Line::styled(
             format!(
@@ -81,12 +88,21 @@ pub fn confirmation_lines<'a>(app: &App, analysis: &Analysis, node: u32, theme: 
     };
     let Some(c) = app.confirmation(node) else {
         return vec![Line::styled(
-            format!("{} {}: runs of the simulator under way", mark.glyph(), mark.name()),
+            format!(
+                "{} {}: runs of the simulator under way",
+                mark.glyph(),
+                mark.name()
+            ),
             theme.dim(),
         )];
     };
     let n = &analysis.tree.nodes[node as usize];
-    let w = analysis.weights.node.get(node as usize).copied().unwrap_or(0.0);
+    let w = analysis
+        .weights
+        .node
+        .get(node as usize)
+        .copied()
+        .unwrap_or(0.0);
     let check = |what: &str, chain: f64, k: &ccmt_engine::confirm::Check| {
         Line::raw(format!(
             "  {what}: simulator {} [{}, {}] ({} hits) · chain {}",

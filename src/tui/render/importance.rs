@@ -48,8 +48,10 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     };
     if table.events.is_empty() {
         frame.render_widget(
-            Paragraph::new("The scenario's components never change state: no component event to rank.")
-                .style(theme.dim()),
+            Paragraph::new(
+                "The scenario's components never change state: no component event to rank.",
+            )
+            .style(theme.dim()),
             inner,
         );
         return;
@@ -74,8 +76,8 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             ])
         })
         .collect();
-    let [top, body] = ratatui::layout::Layout::vertical([Constraint::Length(1), Constraint::Min(1)])
-        .areas(inner);
+    let [top, body] =
+        ratatui::layout::Layout::vertical([Constraint::Length(1), Constraint::Min(1)]).areas(inner);
     frame.render_widget(
         Paragraph::new(Line::raw(format!(
             "R = {} · FV: share of the risk needing the event · RAW = R1/R · RRW = R/R0 · B = R1 − R0",

@@ -25,10 +25,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         let block = theme.block(" BPA step by step ", focused(app, Focus::Main));
         let inner = block.inner(area);
         frame.render_widget(block, area);
-        frame.render_widget(
-            Paragraph::new(app.status.clone()).style(theme.dim()),
-            inner,
-        );
+        frame.render_widget(Paragraph::new(app.status.clone()).style(theme.dim()), inner);
         return;
     };
     let shown = t.shown.min(t.levels.len());
@@ -90,7 +87,9 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         head,
     );
     let rows = table.height.saturating_sub(1) as usize;
-    let scroll = t.scroll.min(level.candidates.len().saturating_sub(rows.max(1)));
+    let scroll = t
+        .scroll
+        .min(level.candidates.len().saturating_sub(rows.max(1)));
     let mut lines = vec![Line::styled(
         format!(
             "  {:<14} {:<14} {:>10} {:>10}  test",
@@ -128,7 +127,11 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     if hidden > 0 && lines.len() > 1 {
         lines.pop();
         lines.push(Line::styled(
-            format!("  … {} more ({} scrolls)", hidden + 1, app.keymap.label(Action::TeachDown)),
+            format!(
+                "  … {} more ({} scrolls)",
+                hidden + 1,
+                app.keymap.label(Action::TeachDown)
+            ),
             theme.dim(),
         ));
     }
@@ -138,7 +141,11 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     let per_depth: Vec<String> = t.levels[..shown]
         .iter()
         .map(|l| {
-            let r = if l.exact > 0.0 { l.kept_probability / l.exact } else { 1.0 };
+            let r = if l.exact > 0.0 {
+                l.kept_probability / l.exact
+            } else {
+                1.0
+            };
             format!("d{} {:.2}%", l.depth, 100.0 * r)
         })
         .collect();

@@ -11,8 +11,8 @@ use ratatui::layout::{Constraint, Layout};
 
 use super::{Theme, explain_note, figures, focused};
 use crate::tui::app::confirm::Mark;
-use crate::tui::tree::SortOrder;
 use crate::tui::app::{App, Focus};
+use crate::tui::tree::SortOrder;
 use ccmt_engine::bpa::ROOT;
 use ccmt_engine::report::{children, fmt_probability};
 
@@ -26,15 +26,15 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     };
     let title = match &app.analysis {
         Some(a) => format!(
-            " Sequence tree · {} nodes · ranked by {} · K={} ε={}{stale} ",
+            " Sequence tree · {} nodes · K={} ε={} · ranked by {}{stale} ",
             a.tree.nodes.len(),
+            a.params.depth,
+            fmt_probability(a.params.truncation),
             match app.tree.sort {
                 SortOrder::Weight => "weight",
                 SortOrder::Probability => "path",
                 SortOrder::Cell => "cell",
             },
-            a.params.depth,
-            fmt_probability(a.params.truncation)
         ),
         None => " Sequence tree ".to_string(),
     };
@@ -113,7 +113,10 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             spans.push(Span::styled(prefix, theme.dim()));
             spans.push(Span::raw(marker));
             if let Some(mark) = app.mark(row.node) {
-                spans.push(Span::styled(format!("{} ", mark.glyph()), mark_style(mark, theme)));
+                spans.push(Span::styled(
+                    format!("{} ", mark.glyph()),
+                    mark_style(mark, theme),
+                ));
             }
             let cell = map.state_cell(n.state as usize);
             let vector = space.vector(cell).to_string();
