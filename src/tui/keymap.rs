@@ -115,7 +115,7 @@ actions! {
     ViewChart => "view_chart", Global, "show P(Top Event by step k)";
     ViewImportance => "view_importance", Global, "show the importance of each component event";
     ViewTeach => "view_teach", Global, "walk the BPA one depth at a time (for teaching)";
-    UncertaintyBand => "uncertainty_band", Global, "draw the 5–95 % band of the failure data on the chart";
+    UncertaintyBand => "uncertainty_band", Global, "5–95 % band of the failure data on the chart";
     Refine => "refine", Global, "refine the partition until the answer converges";
     EditorUp => "up", Editor, "previous field";
     EditorDown => "down", Editor, "next field";
