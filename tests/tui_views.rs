@@ -551,6 +551,10 @@ fn the_step_by_step_bpa_walks_one_depth_at_a_time_at_80_by_24() {
     snapshot!("teach_depth_3", s);
     press(&mut app, &rx, KeyCode::Char('h'));
     assert_eq!(app.teach.as_ref().unwrap().shown, 2);
+    // No hidden pane takes the focus (and the keys) while the view fills the screen.
+    press(&mut app, &rx, KeyCode::Tab);
+    assert_eq!(app.focus, Focus::Main);
+    assert!(app.status.contains("fills the screen"), "{}", app.status);
     // To the end: the last depth says the walk is the tree.
     for _ in 0..10 {
         press(&mut app, &rx, KeyCode::Char(' '));

@@ -66,6 +66,13 @@ impl App {
         match action {
             Quit | ForceQuit => self.request_quit(),
             Help => self.popup = Some(Popup::Help { scroll: 0 }),
+            // The teaching view fills the screen: no other pane to move to.
+            FocusNext | FocusPrev if self.view == View::Teach => {
+                self.status = format!(
+                    "the step-by-step BPA fills the screen; {} returns to the tree and its panes",
+                    self.keymap.first(ViewTree)
+                );
+            }
             FocusNext | FocusPrev => {
                 let order = [Focus::Editor, Focus::Main, Focus::Detail];
                 let at = order.iter().position(|f| *f == self.focus).unwrap_or(1);
