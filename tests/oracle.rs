@@ -132,8 +132,9 @@ proptest! {
         let tree = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: 0.0, node_cap: 3_000_000 }, None);
         prop_assume!(tree.is_complete());
         let mut sums: HashMap<(usize, u64), f64> = HashMap::new();
-        for n in &tree.nodes {
-            *sums.entry((n.depth as usize, n.state)).or_default() += n.path_probability;
+        for (i, n) in tree.nodes.iter().enumerate() {
+            let depth = tree.depth(i as u32);
+            *sums.entry((depth, u64::from(n.state))).or_default() += n.path_probability;
         }
         for d in 0..spec.depth {
             for (s, &value) in backward[d].iter().enumerate() {

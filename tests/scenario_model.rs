@@ -304,8 +304,9 @@ fn bpa_with_zero_truncation_matches_forward_on_the_drift_scenario() {
     );
     assert!(tree.is_complete());
     let mut sums: HashMap<(usize, u64), f64> = HashMap::new();
-    for n in &tree.nodes {
-        *sums.entry((n.depth as usize, n.state)).or_default() += n.path_probability;
+    for (i, n) in tree.nodes.iter().enumerate() {
+        let depth = tree.depth(i as u32);
+        *sums.entry((depth, u64::from(n.state))).or_default() += n.path_probability;
     }
     let mut compared = 0;
     for s in (0..chain.state_count()).filter(|&s| chain.is_live(s)) {

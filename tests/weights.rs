@@ -71,7 +71,7 @@ proptest! {
             let weight = w.node[i];
             prop_assert!(weight >= 0.0);
             prop_assert!(weight <= c.exact * (1.0 + 1e-9) + 1e-300, "node {i}: {weight} > {}", c.exact);
-            let bound = n.path_probability * (mission as f64 - n.depth as f64 + 1.0).max(0.0);
+            let bound = n.path_probability * (mission as f64 - tree.depth(i as u32) as f64 + 1.0).max(0.0);
             prop_assert!(weight <= bound * (1.0 + 1e-9) + 1e-300, "node {i}: {weight} > {bound}");
             let children: f64 = n.children().map(|k| w.node[k]).sum();
             prop_assert!(children <= weight * (1.0 + 1e-9) + 1e-300, "node {i}: children {children} > {weight}");

@@ -25,14 +25,14 @@ pub struct BpaParams {
 }
 
 /// A node of the tree: a cell from which the Top Event is reached along the path to the root.
+/// Its depth is that of the level holding it (`Tree::depth`): the nodes are stored level by
+/// level, which keeps a node at 32 bytes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Node {
     /// Chain state of the cell.
-    pub state: u64,
+    pub state: u32,
     /// Parent node, or `ROOT`.
     pub parent: u32,
-    /// Steps to the Top Event (1 for a cell that enters it in one step).
-    pub depth: u16,
     pub first_child: u32,
     pub child_count: u32,
     /// `q(parent's cell | this cell)`; for depth 1, the probability of entering the event.
@@ -43,11 +43,11 @@ pub struct Node {
 
 impl Node {
     /// A node without children yet.
-    fn new(state: usize, parent: u32, depth: usize, step: f64, path: f64) -> Self {
+    #[inline]
+    fn new(state: u32, parent: u32, step: f64, path: f64) -> Self {
         Self {
-            state: state as u64,
+            state,
             parent,
-            depth: depth as u16,
             first_child: 0,
             child_count: 0,
             step_probability: step,
@@ -116,6 +116,8 @@ pub struct Tree {
     pub nodes: Vec<Node>,
     /// The depth-1 nodes (children of the Top Event).
     pub roots: Range<usize>,
+    /// The nodes of depth `d` are `levels[d - 1]`; the levels follow each other in `nodes`.
+    pub levels: Vec<Range<usize>>,
     pub stop: Option<Stop>,
     /// Predecessor edges looked at.
     pub edges_examined: u64,
@@ -125,13 +127,44 @@ pub struct Tree {
     pub seconds: f64,
 }
 
+/// Buffers a search can reuse: the node array of a finished tree (handed back with
+/// `recycle`) and the scratch of the level expansion. Searching again into an arena skips
+/// allocating, and the system zeroing, the memory of a new tree.
+#[derive(Default)]
+pub struct Arena {
+    nodes: Vec<Node>,
+    order: Vec<Parent>,
+    buckets: Vec<u32>,
+}
+
+impl Arena {
+    /// Takes back the node array of a tree no longer needed.
+    pub fn recycle(&mut self, tree: Tree) {
+        if tree.nodes.capacity() > self.nodes.capacity() {
+            self.nodes = tree.nodes;
+        }
+    }
+}
+
 /// Runs the BPA. `cancel` is checked every 4096 nodes.
 pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>) -> Tree {
+    search_in(chain, params, cancel, &mut Arena::default())
+}
+
+/// `search` with its buffers taken from `arena`; the tree is the same.
+pub fn search_in(
+    chain: &Chain<'_>,
+    params: BpaParams,
+    cancel: Option<&AtomicBool>,
+    arena: &mut Arena,
+) -> Tree {
     let started = Instant::now();
     let eps = params.truncation;
     let keep = move |p: f64| p > 0.0 && p >= eps;
     let exact_by_depth = chain.first_passage(params.event, params.depth);
-    let mut nodes: Vec<Node> = Vec::new();
+    let ranked = chain.ranked_predecessors();
+    let mut nodes = std::mem::take(&mut arena.nodes);
+    nodes.clear();
     let mut stop = None;
     let mut pruned = 0u64;
     let mut edges = 0u64;
@@ -139,80 +172,92 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
 
     // Depth 1: every live cell that enters the event in one step.
     let first = &exact_by_depth[0];
-    let mut level: Vec<Node> = Vec::new();
     for (s, &p) in first.iter().enumerate() {
         if p > 0.0 && chain.is_live(s) {
             edges += 1;
             if keep(p) {
-                level.push(Node::new(s, ROOT, 1, p, p));
+                nodes.push(Node::new(s as u32, ROOT, p, p));
             } else {
                 pruned += 1;
             }
         }
     }
-    sort_siblings(&mut level);
-    if level.len() as u64 > cap {
-        level.truncate(cap as usize);
+    sort_siblings(&mut nodes);
+    if nodes.len() as u64 > cap {
+        nodes.truncate(cap as usize);
         stop = Some(Stop::NodeCap { cap, depth: 1 });
     }
-    nodes.extend(level);
     let roots = 0..nodes.len();
+    let mut levels = vec![roots.clone()];
     // Nodes and path probability kept per depth, summed in the order of the node array.
     let mut kept = Kept::default();
     kept.add(1, &nodes);
 
     let mut current = roots.clone();
     let mut depth = 1;
-    let mut buckets: Vec<u32> = Vec::new();
     'levels: while depth < params.depth && stop.is_none() && !current.is_empty() {
         depth += 1;
         let next_start = nodes.len();
         // Expand the level's nodes in the order of their states, so that their predecessor
         // lists are read front to back rather than at random; each node's children still end up
         // together, so the order of the level does not change the tree.
-        let order = by_state(
+        by_state(
             &nodes[current.clone()],
             current.start,
             chain.state_count(),
-            &mut buckets,
+            &mut arena.buckets,
+            &mut arena.order,
         );
         // Room for the next level at the branching seen so far, within the cap.
         let branching = nodes.len() as f64 / (nodes.len() - current.len()).max(1) as f64;
         let expect = (current.len() as f64 * branching.max(1.0)) as u64;
         nodes.reserve(expect.min(cap.saturating_sub(nodes.len() as u64)) as usize);
-        for (done, parent) in order.iter().enumerate() {
-            let i = parent.index as usize;
+        for (done, parent) in arena.order.iter().enumerate() {
+            let i = parent.index;
             if done % 4096 == 0 && cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 stop = Some(Stop::Cancelled);
+                levels.push(next_start..nodes.len());
                 break 'levels;
             }
-            // The children go straight to the end of the array, then are sorted in place.
+            // The children go straight to the end of the array, in the order of the ranked
+            // list: decreasing path probability, so the first one below `ε` ends the list.
             let first = nodes.len();
-            // Everything the closure reads is copied in, so the hot loop keeps it in registers
-            // rather than reloading it around every push.
-            let (from, out) = (parent.path_probability, &mut nodes);
-            let visited = chain.for_each_predecessor(parent.state as usize, move |pred, q| {
-                let path = from * q;
-                if keep(path) {
-                    out.push(Node::new(pred, i as u32, depth, q, path));
-                }
-            });
-            edges += visited;
-            pruned += visited - (nodes.len() - first) as u64;
-            sort_siblings(&mut nodes[first..]);
+            let (preds, qs) = ranked.of(parent.state as usize);
+            let from = parent.path_probability;
+            let children = qs.iter().take_while(|&&q| keep(from * q)).count();
+            // Written in one pass over slices of known length: no capacity check per node.
+            nodes.extend(
+                preds[..children]
+                    .iter()
+                    .zip(&qs[..children])
+                    .map(|(&pred, &q)| Node::new(pred, i, q, from * q)),
+            );
+            edges += preds.len() as u64;
+            pruned += (preds.len() - children) as u64;
+            // Two `q`s can give the same path probability after rounding; the tie then goes
+            // to the lower state, which the list's order need not give.
+            if !siblings_sorted(&nodes[first..]) {
+                sort_siblings(&mut nodes[first..]);
+            }
             let full = nodes.len() as u64 > cap;
             if full {
                 nodes.truncate(cap as usize);
             }
-            nodes[i].first_child = first as u32;
-            nodes[i].child_count = (nodes.len() - first) as u32;
+            nodes[i as usize].first_child = first as u32;
+            nodes[i as usize].child_count = (nodes.len() - first) as u32;
             kept.add(depth, &nodes[first..]);
             if full {
                 stop = Some(Stop::NodeCap { cap, depth });
+                levels.push(next_start..nodes.len());
                 break 'levels;
             }
         }
         current = next_start..nodes.len();
+        levels.push(current.clone());
+    }
+    // A last level that stayed empty is not a level of the tree.
+    while levels.len() > 1 && levels.last().is_some_and(|l| l.is_empty()) {
+        levels.pop();
     }
 
     let coverage = coverage(chain, &kept, &exact_by_depth);
@@ -220,6 +265,7 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
         params,
         nodes,
         roots,
+        levels,
         stop,
         edges_examined: edges,
         pruned,
@@ -233,26 +279,29 @@ pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>)
 #[derive(Clone, Copy)]
 struct Parent {
     index: u32,
-    state: u64,
+    state: u32,
     path_probability: f64,
 }
 
-/// A level's nodes (`first + k`) ordered by state: a counting sort over the states when the
-/// level is large next to the state space, a comparison sort otherwise.
-fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>) -> Vec<Parent> {
+/// A level's nodes (`first + k`) ordered by state into `out`: a counting sort over the states
+/// when the level is large next to the state space, a comparison sort otherwise.
+fn by_state(
+    level: &[Node],
+    first: usize,
+    states: usize,
+    buckets: &mut Vec<u32>,
+    out: &mut Vec<Parent>,
+) {
     let parent = |k: usize, n: &Node| Parent {
         index: (first + k) as u32,
         state: n.state,
         path_probability: n.path_probability,
     };
+    out.clear();
     if level.len() < states / 8 {
-        let mut out: Vec<Parent> = level
-            .iter()
-            .enumerate()
-            .map(|(k, n)| parent(k, n))
-            .collect();
+        out.extend(level.iter().enumerate().map(|(k, n)| parent(k, n)));
         out.sort_unstable_by_key(|p| (p.state, p.index));
-        return out;
+        return;
     }
     buckets.clear();
     buckets.resize(states + 1, 0);
@@ -267,13 +316,12 @@ fn by_state(level: &[Node], first: usize, states: usize, buckets: &mut Vec<u32>)
         state: 0,
         path_probability: 0.0,
     };
-    let mut out = vec![empty; level.len()];
+    out.resize(level.len(), empty);
     for (k, n) in level.iter().enumerate() {
         let slot = &mut buckets[n.state as usize];
         out[*slot as usize] = parent(k, n);
         *slot += 1;
     }
-    out
 }
 
 /// Nodes and path probability kept, per depth.
@@ -302,10 +350,21 @@ impl Kept {
 fn sort_siblings(nodes: &mut [Node]) {
     // Path probabilities are positive and finite, so their bits order like the numbers: one
     // integer key compares faster than `total_cmp` and then the state.
-    nodes.sort_unstable_by_key(|n| {
-        debug_assert!(n.path_probability > 0.0 && n.path_probability.is_finite());
-        (u128::from(!n.path_probability.to_bits()) << 64) | u128::from(n.state)
-    });
+    nodes.sort_unstable_by_key(sibling_key);
+}
+
+#[inline]
+fn sibling_key(n: &Node) -> u128 {
+    debug_assert!(n.path_probability > 0.0 && n.path_probability.is_finite());
+    (u128::from(!n.path_probability.to_bits()) << 64) | u128::from(n.state)
+}
+
+/// Whether siblings are already in the order `sort_siblings` gives.
+#[inline]
+fn siblings_sorted(nodes: &[Node]) -> bool {
+    nodes
+        .windows(2)
+        .all(|w| sibling_key(&w[0]) < sibling_key(&w[1]))
 }
 
 fn coverage(chain: &Chain<'_>, kept: &Kept, exact_by_depth: &[Vec<f64>]) -> Coverage {
@@ -363,7 +422,7 @@ impl Tree {
             primary(b)
                 .total_cmp(&primary(a))
                 .then(nb.path_probability.total_cmp(&na.path_probability))
-                .then(na.depth.cmp(&nb.depth))
+                .then(self.depth(a).cmp(&self.depth(b)))
                 .then_with(|| states_from(a).cmp(states_from(b)))
         });
         order
@@ -371,13 +430,19 @@ impl Tree {
 
     /// The nodes of a sequence, from its start cell (the node) up to the depth-1 node.
     pub fn path(&self, node: u32) -> Vec<u32> {
-        let mut out = Vec::with_capacity(self.nodes[node as usize].depth as usize);
+        let mut out = Vec::with_capacity(self.depth(node));
         let mut at = node;
         while at != ROOT {
             out.push(at);
             at = self.nodes[at as usize].parent;
         }
         out
+    }
+
+    /// Steps from node `node` to the Top Event (1 for a depth-1 node): the level holding it.
+    #[inline]
+    pub fn depth(&self, node: u32) -> usize {
+        self.levels.partition_point(|l| l.end <= node as usize) + 1
     }
 
     pub fn is_complete(&self) -> bool {

@@ -505,7 +505,7 @@ fn child_with_state(tree: &Tree, parent: u32, state: u64) -> Option<u32> {
     };
     range
         .into_iter()
-        .find(|&i| tree.nodes[i].state == state)
+        .find(|&i| u64::from(tree.nodes[i].state) == state)
         .map(|i| i as u32)
 }
 

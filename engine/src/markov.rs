@@ -15,6 +15,9 @@ use crate::map::{Map, RegionIndex};
 use crate::space::{Cell, ConfigId, RegionKind, sink_name};
 use crate::topevent::TopEvent;
 
+mod ranked;
+pub use ranked::RankedPredecessors;
+
 /// What a chain state is.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StateClass {
@@ -51,6 +54,9 @@ pub struct Chain<'a> {
     /// Shared with the chains `with_transitions` derives: it depends on the map and the Top
     /// Events, not on `h`.
     reverse: Arc<OnceLock<Vec<Sell>>>,
+    /// The predecessor lists ranked by `q` for the BPA; they depend on `h`, so they are not
+    /// shared with derived chains.
+    ranked: OnceLock<RankedPredecessors>,
 }
 
 /// Probabilities after one step of forward evolution.
@@ -128,6 +134,7 @@ impl<'a> Chain<'a> {
             events,
             inv_samples: 1.0 / f64::from(map.samples_per_cell()),
             reverse: Arc::new(OnceLock::new()),
+            ranked: OnceLock::new(),
         };
         chain.check_closed()?;
         Ok(chain)
@@ -150,6 +157,7 @@ impl<'a> Chain<'a> {
             events: self.events.clone(),
             inv_samples: self.inv_samples,
             reverse: Arc::clone(&self.reverse),
+            ranked: OnceLock::new(),
         };
         chain.check_closed()?;
         Ok(chain)
@@ -390,22 +398,44 @@ impl<'a> Chain<'a> {
         let n = self.state_count();
         let mut f = vec![0.0; n];
         f.par_chunks_mut(CHUNK).enumerate().for_each(|(c, out)| {
+            // The region and configuration of each state follow on from the chunk's first.
+            let (mut region, mut config) = self.split(c * CHUNK);
             for (k, slot) in out.iter_mut().enumerate() {
                 let s = c * CHUNK + k;
-                if self.class[s] != StateClass::Live {
-                    continue;
-                }
-                let (region, config) = self.split(s);
-                let successors = self.transitions.successors(config);
-                let mut sum = 0.0;
-                for (t, count) in self.map.row(region, config).entries() {
-                    for step in successors {
-                        if include(config, step.config) {
-                            sum += self.q(count, step.probability) * v[self.state(t, step.config)];
+                if self.class[s] == StateClass::Live {
+                    let successors = self.transitions.successors(config);
+                    let row = self.map.row(region, config);
+                    let mut sum = 0.0;
+                    match successors {
+                        // One successor configuration (no component can change): the same sum,
+                        // with the step's lookups out of the loop.
+                        [step] => {
+                            if include(config, step.config) {
+                                let h = step.probability;
+                                let to = &v[step.config.0 as usize * self.regions..];
+                                for (t, count) in row.entries() {
+                                    sum += self.q(count, h) * to[t as usize];
+                                }
+                            }
+                        }
+                        _ => {
+                            for (t, count) in row.entries() {
+                                for step in successors {
+                                    if include(config, step.config) {
+                                        sum += self.q(count, step.probability)
+                                            * v[self.state(t, step.config)];
+                                    }
+                                }
+                            }
                         }
                     }
+                    *slot = sum;
                 }
-                *slot = sum;
+                region += 1;
+                if region as usize == self.regions {
+                    region = 0;
+                    config = ConfigId(config.0 + 1);
+                }
             }
         });
         f
@@ -445,5 +475,10 @@ impl<'a> Chain<'a> {
                 });
         }
         visited as u64
+    }
+
+    /// Every state's predecessors ranked by decreasing `q` (built once, on first use).
+    pub fn ranked_predecessors(&self) -> &RankedPredecessors {
+        self.ranked.get_or_init(|| RankedPredecessors::build(self))
     }
 }

@@ -182,11 +182,7 @@ pub fn sample(
         .iter()
         .map(|&n| PathTerms::of(chain, tree, n))
         .collect();
-    let depth_of: Vec<usize> = request
-        .nodes
-        .iter()
-        .map(|&n| tree.nodes[n as usize].depth as usize)
-        .collect();
+    let depth_of: Vec<usize> = request.nodes.iter().map(|&n| tree.depth(n)).collect();
     let state_of: Vec<usize> = request
         .nodes
         .iter()

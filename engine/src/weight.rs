@@ -105,8 +105,8 @@ pub fn weigh(
     // Nodes by depth, and the part of each node's step that is its sequence's last component
     // change (the rest of the path to the event keeping the configuration).
     let mut by_depth: Vec<Vec<u32>> = vec![Vec::new(); depth + 1];
-    for (i, n) in tree.nodes.iter().enumerate() {
-        by_depth[n.depth as usize].push(i as u32);
+    for (d, level) in tree.levels.iter().enumerate() {
+        by_depth[d + 1].extend(level.start as u32..level.end as u32);
     }
     let last_change = last_change_probability(chain, tree);
     let mut node = vec![0.0; tree.nodes.len()];

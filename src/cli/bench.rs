@@ -81,6 +81,10 @@ pub enum BenchCommand {
         node_cap: u64,
         #[arg(long, default_value_t = 3)]
         repeats: usize,
+        /// Hand each run's tree back to the next as its node arena, as a program searching the
+        /// same chain again can (the default allocates a new tree each run, as `ccmt run` does).
+        #[arg(long)]
+        reuse_arena: bool,
         #[arg(long)]
         json: bool,
     },
@@ -103,6 +107,13 @@ pub enum BenchCommand {
         scenario: PathBuf,
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Step the sample points one by one (the scalar path) instead of in lanes.
+        #[arg(long, conflicts_with = "compare_scalar")]
+        scalar: bool,
+        /// Build with both paths in turn, each repeat scalar then lanes, check that the maps
+        /// are equal, and report both medians and their ratio.
+        #[arg(long)]
+        compare_scalar: bool,
         #[arg(long)]
         json: bool,
     },
@@ -213,6 +224,7 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
             truncation,
             node_cap,
             repeats,
+            reuse_arena,
             json: as_json,
         } => {
             let params = BpaParams {
@@ -222,13 +234,20 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                 node_cap,
             };
             let run = |c: &Chain<'_>, label: String| -> Result<serde_json::Value, ExitError> {
-                // Warm up: the predecessor lists are built on first use.
+                // Warm up: the predecessor lists are built on first use, once per chain.
+                let warm = Instant::now();
                 let _ = bpa::search(c, BpaParams { depth: 1, ..params }, None);
+                let lists_seconds = warm.elapsed().as_secs_f64();
                 let mut times = Vec::new();
-                let mut last = None;
+                let mut last: Option<bpa::Tree> = None;
+                let mut arena = bpa::Arena::default();
                 for _ in 0..repeats.max(1) {
+                    if let Some(tree) = last.take().filter(|_| reuse_arena) {
+                        arena.recycle(tree);
+                    }
+                    // The previous tree is dropped (or recycled) outside the timing.
                     let t = Instant::now();
-                    let tree = bpa::search(c, params, Some(&INTERRUPTED));
+                    let tree = bpa::search_in(c, params, Some(&INTERRUPTED), &mut arena);
                     times.push(t.elapsed().as_secs_f64());
                     if interrupted() {
                         return Err(ExitError::Interrupted);
@@ -250,6 +269,9 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                     "nodes_per_second": tree.nodes.len() as f64 / seconds,
                     "bytes_per_node": std::mem::size_of::<ccmt_engine::bpa::Node>(),
                     "coverage": tree.coverage.fraction(),
+                    "reuse_arena": reuse_arena,
+                    "predecessor_lists_seconds": lists_seconds,
+                    "ranked_list_bytes": c.ranked_predecessors().bytes(),
                 }))
             };
             let value = match &scenario {
@@ -341,46 +363,85 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
         BenchCommand::Map {
             scenario,
             repeats,
+            scalar,
+            compare_scalar,
             json: as_json,
         } => {
             let model = ccmt_engine::model::load(&scenario)?;
-            let mut times = Vec::new();
-            let mut stats = None;
-            for _ in 0..repeats.max(1) {
-                let map = build_map(
+            let build = |batched: bool| -> Result<ccmt_engine::map::Map, ExitError> {
+                ccmt_engine::system::set_batched_steps(batched);
+                let built = build_map(
                     &model.map_request(),
                     &BuildControl {
                         cancel: Some(&INTERRUPTED),
                         ..Default::default()
                     },
                     None,
-                )
-                .map_err(|e| match e {
+                );
+                ccmt_engine::system::set_batched_steps(true);
+                built.map_err(|e| match e {
                     ccmt_engine::map::MapError::Cancelled => ExitError::Interrupted,
                     e => ExitError::Failure(e.to_string()),
-                })?;
-                times.push(map.stats.seconds);
-                stats = Some(map.stats.clone());
+                })
+            };
+            let paths: &[bool] = if compare_scalar {
+                &[false, true]
+            } else if scalar {
+                &[false]
+            } else {
+                &[true]
+            };
+            let mut times = vec![Vec::new(); paths.len()];
+            let mut stats = None;
+            for _ in 0..repeats.max(1) {
+                let mut maps = Vec::with_capacity(paths.len());
+                for (k, &batched) in paths.iter().enumerate() {
+                    let map = build(batched)?;
+                    times[k].push(map.stats.seconds);
+                    stats = Some(map.stats.clone());
+                    maps.push(map);
+                }
+                // Both paths must give the same map (their timings aside).
+                for map in &mut maps {
+                    map.stats = Default::default();
+                }
+                if maps.windows(2).any(|w| w[0] != w[1]) {
+                    return Err(ExitError::Failure(
+                        "the scalar and the batched path gave different maps".to_string(),
+                    ));
+                }
             }
             let stats = stats.expect("at least one build");
-            let seconds = median(times);
             let steps_per_sample = model.system.steps_per_sample(model.dt);
-            report(
+            let figures = |seconds: f64| {
                 json!({
-                    "benchmark": "map",
-                    "scenario": model.name,
-                    "threads": threads,
-                    "repeats": repeats,
-                    "cells_mapped": stats.cells_mapped,
-                    "samples": stats.samples,
                     "seconds_median": seconds,
                     "samples_per_second": stats.samples as f64 / seconds,
-                    "integrator_steps_per_sample": steps_per_sample,
                     "integrator_steps_per_second": steps_per_sample.map(|n| n as f64 * stats.samples as f64 / seconds),
-                    "stepping_share": stats.step_seconds / (stats.seconds * threads as f64),
-                }),
-                as_json,
-            )
+                })
+            };
+            let medians: Vec<f64> = times.into_iter().map(median).collect();
+            let mut value = json!({
+                "benchmark": "map",
+                "scenario": model.name,
+                "threads": threads,
+                "repeats": repeats,
+                "path": if compare_scalar { "both" } else if scalar { "scalar" } else { "lanes" },
+                "cells_mapped": stats.cells_mapped,
+                "samples": stats.samples,
+                "integrator_steps_per_sample": steps_per_sample,
+                "stepping_share": stats.step_seconds / (stats.seconds * threads as f64),
+            });
+            let fields = value.as_object_mut().expect("an object");
+            if compare_scalar {
+                fields.insert("scalar".into(), figures(medians[0]));
+                fields.insert("lanes".into(), figures(medians[1]));
+                fields.insert("speedup".into(), json!(medians[0] / medians[1]));
+                fields.insert("maps_equal".into(), json!(true));
+            } else if let serde_json::Value::Object(f) = figures(medians[0]) {
+                fields.extend(f);
+            }
+            report(value, as_json)
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod tank;
 
 use std::path::Path;
 use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::de::DeserializeOwned;
 
@@ -62,6 +63,45 @@ impl SampleBatch {
     }
 }
 
+/// Advances the points of a batch one by one through `System::step`.
+pub fn step_each<S: System + ?Sized>(
+    system: &S,
+    dt: f64,
+    batch: &mut SampleBatch,
+    components: &[u32],
+) {
+    let mut x = vec![0.0; batch.dimension];
+    let mut m = vec![0u32; batch.mode_count];
+    for i in 0..batch.lanes {
+        for (d, slot) in x.iter_mut().enumerate() {
+            *slot = batch.get(d, i);
+        }
+        for (k, slot) in m.iter_mut().enumerate() {
+            *slot = batch.mode(k, i);
+        }
+        system.step(dt, &mut x, &mut m, components);
+        for (d, &value) in x.iter().enumerate() {
+            batch.set(d, i, value);
+        }
+        for (k, &value) in m.iter().enumerate() {
+            batch.set_mode(k, i, value);
+        }
+    }
+}
+
+/// Whether systems advance a batch's points together (the default) or one by one: both give
+/// the same end states; benchmarks switch it off to time the scalar path against the batched
+/// one in one process.
+static BATCHED_STEPS: AtomicBool = AtomicBool::new(true);
+
+pub fn set_batched_steps(on: bool) {
+    BATCHED_STEPS.store(on, Ordering::Relaxed);
+}
+
+pub fn batched_steps_enabled() -> bool {
+    BATCHED_STEPS.load(Ordering::Relaxed)
+}
+
 /// A deterministic simulator of the dynamic system.
 ///
 /// `step` advances a continuous state (in scenario variable order) and the controller modes by
@@ -85,25 +125,10 @@ pub trait System: Send + Sync {
     fn step(&self, dt: f64, state: &mut [f64], modes: &mut [u32], components: &[u32]);
 
     /// Advances every point of a batch. The default steps them one by one; a system whose step
-    /// vectorises over points overrides it.
+    /// vectorises over points overrides it (and steps them one by one while
+    /// `batched_steps_enabled` is false).
     fn step_batch(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
-        let mut x = vec![0.0; batch.dimension];
-        let mut m = vec![0u32; batch.mode_count];
-        for i in 0..batch.lanes {
-            for (d, slot) in x.iter_mut().enumerate() {
-                *slot = batch.get(d, i);
-            }
-            for (k, slot) in m.iter_mut().enumerate() {
-                *slot = batch.mode(k, i);
-            }
-            self.step(dt, &mut x, &mut m, components);
-            for (d, &value) in x.iter().enumerate() {
-                batch.set(d, i, value);
-            }
-            for (k, &value) in m.iter().enumerate() {
-                batch.set_mode(k, i, value);
-            }
-        }
+        step_each(self, dt, batch, components);
     }
 
     /// Everything that determines the system's steps, resolved (parameters read from files

@@ -57,8 +57,8 @@ fn node_lines<'a>(
         Span::styled(format!("Cell {}", view.vector_text), theme.title()),
         Span::raw(format!(
             "  · {} step{} to {event}",
-            n.depth,
-            if n.depth == 1 { "" } else { "s" }
+            tree.depth(node),
+            if tree.depth(node) == 1 { "" } else { "s" }
         )),
     ])];
     for r in &view.ranges {

@@ -6,6 +6,7 @@
 //! built-in 2009 Lincoln MKS when left out). One chain step is a whole number of RK4 steps.
 
 pub mod controller;
+pub mod lanes;
 pub mod lqr;
 pub mod params;
 pub mod rk4;
@@ -503,6 +504,15 @@ impl System for Agv {
 
     fn steps_per_sample(&self, dt: f64) -> Option<u64> {
         Some((dt / self.step).round().max(1.0) as u64)
+    }
+
+    /// The points `lanes::LANES` at a time (`lanes.rs`), the same end states as `step`.
+    fn step_batch(&self, dt: f64, batch: &mut super::SampleBatch, components: &[u32]) {
+        if super::batched_steps_enabled() {
+            self.step_batch_lanes(dt, batch, components);
+        } else {
+            super::step_each(self, dt, batch, components);
+        }
     }
 
     fn step(&self, dt: f64, state: &mut [f64], _modes: &mut [u32], components: &[u32]) {

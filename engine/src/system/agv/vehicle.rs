@@ -22,6 +22,8 @@
 use super::params::{GRAVITY, VehicleParams};
 use super::tire::{fiala_lateral, lateral_capacity};
 
+pub mod lanes;
+
 pub const U: usize = 0;
 pub const V: usize = 1;
 pub const R: usize = 2;

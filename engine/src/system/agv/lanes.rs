@@ -1,0 +1,292 @@
+//! The car's step batched over sample points: `LANES` points advance together through the
+//! controller, the four-wheel model and RK4, as structure of arrays (`[F; 6]`, one array per
+//! state variable). Each lane does the scalar path's operations in the same order, its
+//! branches turned into selects, so a point's end state is the scalar one bit for bit (the
+//! tests compare them); plain arrays, which the compiler vectorises.
+//!
+//! A lane that comes to rest and is held stops where the scalar loop breaks: its state is kept
+//! while the others go on, and the batch ends when every lane has stopped.
+
+use super::Agv;
+use super::vehicle::{R, State, U, V};
+use crate::system::SampleBatch;
+
+/// Points advanced together.
+pub const LANES: usize = 4;
+
+/// One number per lane.
+pub type F = [f64; LANES];
+/// One flag per lane.
+pub type M = [bool; LANES];
+
+#[inline(always)]
+pub fn lanes<T>(f: impl FnMut(usize) -> T) -> [T; LANES] {
+    std::array::from_fn(f)
+}
+
+/// `a` where `mask` is set, `b` elsewhere.
+#[inline(always)]
+pub fn select(mask: M, a: F, b: F) -> F {
+    lanes(|l| if mask[l] { a[l] } else { b[l] })
+}
+
+#[inline(always)]
+pub fn all(mask: M) -> bool {
+    mask.iter().all(|&m| m)
+}
+
+#[inline(always)]
+pub fn any(mask: M) -> bool {
+    mask.iter().any(|&m| m)
+}
+
+impl Agv {
+    /// `dx/dt` of each lane under the controller.
+    #[inline]
+    fn flow_lanes(&self, x: &[F; 6], delivery: f64) -> [F; 6] {
+        let input = self.controller.input_lanes(&self.vehicle, x, delivery);
+        self.vehicle.derivative_lanes(x, &input)
+    }
+
+    /// `advance` of each lane whose flag in `live` is set (the others are left as they are).
+    pub fn advance_lanes(&self, x: &mut [F; 6], duration: f64, delivery: f64, mut live: M) {
+        let count = (duration / self.step).round().max(1.0);
+        let h = duration / count;
+        let half = 0.5 * h;
+        let sixth = h / 6.0;
+        for _ in 0..count as u32 {
+            if !any(live) {
+                break;
+            }
+            // One RK4 step, as `rk4_step` takes it, then the stop rule.
+            let k1 = self.flow_lanes(x, delivery);
+            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k1[i][l]));
+            let k2 = self.flow_lanes(&y, delivery);
+            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k2[i][l]));
+            let k3 = self.flow_lanes(&y, delivery);
+            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + h * k3[i][l]));
+            let k4 = self.flow_lanes(&y, delivery);
+            for i in 0..6 {
+                let next = lanes(|l| {
+                    let step =
+                        x[i][l] + sixth * (k1[i][l] + 2.0 * (k2[i][l] + k3[i][l]) + k4[i][l]);
+                    if i == U && step < 0.0 { 0.0 } else { step }
+                });
+                x[i] = select(live, next, x[i]);
+            }
+            // At rest and held: the lane's state is a fixed point; it stops here.
+            let resting: M =
+                lanes(|l| live[l] && x[U][l] == 0.0 && x[V][l] == 0.0 && x[R][l] == 0.0);
+            if any(resting) {
+                let d = self.flow_lanes(x, delivery);
+                for l in 0..LANES {
+                    if resting[l] && (0..6).all(|i| d[i][l] == 0.0) {
+                        live[l] = false;
+                    }
+                }
+            }
+        }
+    }
+
+    /// `System::step_batch`: the batch's points `LANES` at a time; the lanes past the end of a
+    /// short last group hold copies of its last point and do not move.
+    pub fn step_batch_lanes(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
+        let delivery = self.brake.delivery(components);
+        let n = batch.lanes;
+        for start in (0..n).step_by(LANES) {
+            let count = LANES.min(n - start);
+            let mut x = [[0.0; LANES]; 6];
+            for (k, &d) in self.order.iter().enumerate() {
+                for l in 0..LANES {
+                    x[k][l] = batch.state[d * n + start + l.min(count - 1)];
+                }
+            }
+            self.advance_lanes(&mut x, dt, delivery, lanes(|l| l < count));
+            for (k, &d) in self.order.iter().enumerate() {
+                for l in 0..count {
+                    batch.state[d * n + start + l] = x[k][l];
+                }
+            }
+        }
+    }
+}
+
+/// A scalar state as lane `l` of `x`.
+pub fn put(x: &mut [F; 6], l: usize, s: &State) {
+    for i in 0..6 {
+        x[i][l] = s[i];
+    }
+}
+
+/// Lane `l` of `x` as a scalar state.
+pub fn take(x: &[F; 6], l: usize) -> State {
+    std::array::from_fn(|i| x[i][l])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::controller::ControllerParams;
+    use super::super::params::VehicleParams;
+    use super::super::vehicle::{PSI, X, Y};
+    use super::super::{BrakeModel, DEFAULT_STEP};
+    use super::*;
+    use crate::system::step_each;
+
+    fn car(controller: ControllerParams) -> Agv {
+        let brake = BrakeModel {
+            component: Some(0),
+            delivery: vec![1.0, 0.5, 0.25, 0.0],
+        };
+        Agv::new(
+            VehicleParams::lincoln_mks_2009().unwrap(),
+            controller,
+            brake,
+            DEFAULT_STEP,
+        )
+        .unwrap()
+    }
+
+    /// A seeded stream of numbers in [0, 1).
+    fn stream(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// Each lane of `advance_lanes` against `advance` on the same state, bit for bit.
+    fn assert_lanes_match(agv: &Agv, states: &[State; LANES], dt: f64, delivery: f64) {
+        let mut x = [[0.0; LANES]; 6];
+        for (l, s) in states.iter().enumerate() {
+            put(&mut x, l, s);
+        }
+        agv.advance_lanes(&mut x, dt, delivery, [true; LANES]);
+        for (l, s) in states.iter().enumerate() {
+            let mut scalar = *s;
+            agv.advance(&mut scalar, dt, delivery);
+            let batched = take(&x, l);
+            assert_eq!(
+                scalar.map(f64::to_bits),
+                batched.map(f64::to_bits),
+                "lane {l} from {s:?}: scalar {scalar:?}, lanes {batched:?}"
+            );
+        }
+    }
+
+    /// Straight and lateral states, speeds across the low-speed blend and at rest, clearances
+    /// in every mode, every brake delivery, fixed and time-gap thresholds.
+    #[test]
+    fn lanes_give_the_scalar_end_states() {
+        for design in [
+            ControllerParams::paper_baseline(),
+            ControllerParams::paper_modified().with_time_gap_thresholds(),
+        ] {
+            let agv = car(design);
+            let mut next = stream(11);
+            for round in 0..300 {
+                let states: [State; LANES] = std::array::from_fn(|_| {
+                    let lateral = round % 3 != 0 && next() < 0.7;
+                    let u = match (next() * 5.0) as u32 {
+                        0 => 0.0,
+                        1 => next() * 1.5,
+                        _ => next() * 25.0,
+                    };
+                    let mut s = [u, 0.0, 0.0, 500.0 - next() * 140.0, 0.0, 0.0];
+                    if lateral {
+                        s[V] = (next() - 0.5) * 0.6;
+                        s[R] = (next() - 0.5) * 0.4;
+                        s[Y] = (next() - 0.5) * 3.0;
+                        s[PSI] = (next() - 0.5) * 0.3;
+                    }
+                    s
+                });
+                let delivery = [1.0, 0.5, 0.25, 0.0][round % 4];
+                assert_lanes_match(&agv, &states, 2.0 / 3.0, delivery);
+            }
+        }
+    }
+
+    /// Lanes in different modes, each crossing a braking threshold within the step, and lanes
+    /// that come to rest at different times while the others still move.
+    #[test]
+    fn lanes_switching_modes_and_stopping_apart_match_the_scalar_path() {
+        let agv = car(ControllerParams::paper_baseline());
+        let p = agv.controller.params;
+        let mode = |s: &State| agv.controller.mode_at(s[U], p.target_x - s[X]);
+        // Clearances just outside the sensor range and the two braking thresholds, at 15 m/s:
+        // within 2/3 s each lane moves on by about 10 m, into the next mode.
+        let states: [State; LANES] = [
+            [15.0, 0.0, 0.0, p.target_x - 101.0, 0.0, 0.0],
+            [15.0, 0.0, 0.0, p.target_x - 25.0, 0.0, 0.0],
+            [12.0, 0.0, 0.0, p.target_x - 14.0, 0.1, 0.02],
+            [15.0, 0.0, 0.0, p.target_x - 150.0, 0.0, 0.0],
+        ];
+        let before = states.map(|s| mode(&s));
+        let mut after = states;
+        for s in &mut after {
+            agv.advance(s, 2.0 / 3.0, 1.0);
+        }
+        let after_modes = after.map(|s| mode(&s));
+        assert!(
+            (0..3).all(|l| before[l] != after_modes[l]),
+            "{before:?} -> {after_modes:?}"
+        );
+        assert!(before[0] != before[1] && before[1] != before[2]);
+        assert_lanes_match(&agv, &states, 2.0 / 3.0, 1.0);
+
+        // Strong braking from different low speeds: the lanes stop after different numbers of
+        // RK4 steps (one is at rest from the start).
+        let slow: [State; LANES] =
+            [0.4, 1.5, 3.0, 0.0].map(|u| [u, 0.0, 0.0, p.target_x - 3.0, 0.0, 0.0]);
+        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 1.0);
+        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 0.25);
+        let mut stops = slow;
+        for s in &mut stops {
+            agv.advance(s, 2.0 / 3.0, 1.0);
+        }
+        assert!(stops[..3].iter().all(|s| s[U] == 0.0), "{stops:?}");
+    }
+
+    /// `step_batch` against `step_each` on a batch whose size is not a multiple of the lanes,
+    /// with the variables in another order than the system's.
+    #[test]
+    fn the_batched_step_gives_the_one_by_one_step() {
+        let mut agv = car(ControllerParams::paper_baseline().with_time_gap_thresholds());
+        // Scenario order psi, y, x, r, v, u: the system's state k is variable order[k].
+        agv.order = [5, 4, 3, 2, 1, 0];
+        let mut next = stream(5);
+        for n in [1, 3, 4, 7, 16] {
+            let mut batch = SampleBatch::new(6, 0, n);
+            for i in 0..n {
+                let lateral = i % 2 == 1;
+                let s = [
+                    next() * 20.0,
+                    if lateral { 0.2 } else { 0.0 },
+                    if lateral { -0.1 } else { 0.0 },
+                    500.0 - next() * 120.0,
+                    if lateral { 0.5 } else { 0.0 },
+                    0.0,
+                ];
+                for k in 0..6 {
+                    batch.set(agv.order[k], i, s[k]);
+                }
+            }
+            let mut one_by_one = batch.clone();
+            for component in 0..4 {
+                agv.step_batch_lanes(2.0 / 3.0, &mut batch, &[component]);
+                step_each(&agv, 2.0 / 3.0, &mut one_by_one, &[component]);
+                assert_eq!(
+                    batch.state.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                    one_by_one
+                        .state
+                        .iter()
+                        .map(|x| x.to_bits())
+                        .collect::<Vec<_>>(),
+                    "{n} points, brake state {component}"
+                );
+            }
+        }
+    }
+}
