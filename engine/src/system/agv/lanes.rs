@@ -30,6 +30,17 @@ pub fn select(mask: M, a: F, b: F) -> F {
     lanes(|l| if mask[l] { a[l] } else { b[l] })
 }
 
+/// `x.clamp(lo, hi)` without its check that `lo <= hi` (whose panic branch keeps the
+/// compiler from vectorising a loop): the same result, NaN passing through, wherever the
+/// check holds, as it does at every use here (constant bounds, or `±μ·Fz` with `Fz >= 0`
+/// from a `max`).
+#[inline(always)]
+pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
+    debug_assert!(lo <= hi);
+    let x = if x < lo { lo } else { x };
+    if x > hi { hi } else { x }
+}
+
 #[inline(always)]
 pub fn all(mask: M) -> bool {
     mask.iter().all(|&m| m)

@@ -3,7 +3,7 @@
 //! steer, each with the scalar operations in their order (branches as selects), so that lanes
 //! in different modes, or switching modes within a step, get the scalar inputs bit for bit.
 
-use super::super::lanes::{F, LANES, lanes};
+use super::super::lanes::{F, LANES, clamp, lanes};
 use super::super::params::GRAVITY;
 use super::super::vehicle::lanes::InputLanes;
 use super::super::vehicle::{PSI, R, U, V, Vehicle, X, Y};
@@ -22,10 +22,10 @@ impl Controller {
         let accel = lanes(|l| {
             let (u, c) = (u[l], clearance[l]);
             let hold_speed = t.speed_gain * (p.speed_limit - u);
-            let tracking = hold_speed.clamp(-t.comfort_decel, t.accel_max);
+            let tracking = clamp(hold_speed, -t.comfort_decel, t.accel_max);
             let delta = c - t.standstill_gap - p.time_gap * u;
             let gap = (-u + t.follow_gap_gain * delta) / p.time_gap;
-            let following = gap.min(hold_speed).clamp(-t.comfort_decel, t.accel_max);
+            let following = clamp(gap.min(hold_speed), -t.comfort_decel, t.accel_max);
             if strong[l] {
                 -p.strong_brake_decel
             } else if light[l] {
@@ -71,7 +71,7 @@ impl Controller {
             }
         }
         InputLanes {
-            steer: lanes(|l| steer[l].clamp(-self.max_steer, self.max_steer)),
+            steer: lanes(|l| clamp(steer[l], -self.max_steer, self.max_steer)),
             traction,
             brake,
         }

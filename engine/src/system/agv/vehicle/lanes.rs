@@ -4,7 +4,7 @@
 //! every lane drives straight, the general one alone when none does, both (then selected)
 //! when the lanes differ.
 
-use super::super::lanes::{F, LANES, M, all, any, lanes, select};
+use super::super::lanes::{F, LANES, M, all, any, clamp, lanes, select};
 use super::super::params::GRAVITY;
 use super::super::tire::{fiala_lateral, lateral_capacity};
 use super::{PSI, R, U, V, Vehicle, sin_cos_small};
@@ -51,7 +51,8 @@ impl Vehicle {
     #[inline]
     fn straight_lanes(&self, u: &F, input: &InputLanes) -> [F; 6] {
         let (drag, ax) = self.drag_and_commanded_accel_lanes(u, input);
-        let du = lanes(|l| {
+        let mut du = [0.0; LANES];
+        for l in 0..LANES {
             let u = u[l];
             let ax = ax[l];
             let (traction, brake) = (input.traction[l], input.brake[l]);
@@ -62,19 +63,22 @@ impl Vehicle {
             let rolling = if u > 0.0 { self.rolling } else { 0.0 };
             let grip_front = self.mu * front;
             let grip_rear = self.mu * rear;
-            let fx_front =
-                (0.5 * traction - brake_front - rolling * front).clamp(-grip_front, grip_front);
-            let fx_rear = (-brake_rear - rolling * rear).clamp(-grip_rear, grip_rear);
-            let w = ((u - self.blend_start) * self.inv_blend_width).clamp(0.0, 1.0);
+            let fx_front = clamp(
+                0.5 * traction - brake_front - rolling * front,
+                -grip_front,
+                grip_front,
+            );
+            let fx_rear = clamp(-brake_rear - rolling * rear, -grip_rear, grip_rear);
+            let w = clamp((u - self.blend_start) * self.inv_blend_width, 0.0, 1.0);
             let force_x = fx_front + fx_front + fx_rear + fx_rear - drag[l];
             let dynamic = w * (force_x * self.inv_mass + 0.0);
-            let mut du = if w > 0.0 { dynamic } else { 0.0 };
-            let kinematic = du + (1.0 - w) * force_x * self.inv_mass;
+            let mut du_l = if w > 0.0 { dynamic } else { 0.0 };
+            let kinematic = du_l + (1.0 - w) * force_x * self.inv_mass;
             if w < 1.0 {
-                du = kinematic;
+                du_l = kinematic;
             }
-            if u <= 0.0 && du < 0.0 { 0.0 } else { du }
-        });
+            du[l] = if u <= 0.0 && du_l < 0.0 { 0.0 } else { du_l };
+        }
         [
             du,
             [0.0; LANES],
@@ -119,9 +123,9 @@ impl Vehicle {
             let mut grip = [0.0; 4];
             for i in 0..4 {
                 grip[i] = self.mu * fz[i];
-                fx[i] = fx[i].clamp(-grip[i], grip[i]);
+                fx[i] = clamp(fx[i], -grip[i], grip[i]);
             }
-            let w = ((u - self.blend_start) * self.inv_blend_width).clamp(0.0, 1.0);
+            let w = clamp((u - self.blend_start) * self.inv_blend_width, 0.0, 1.0);
             let (tf, tr) = (self.half_track_front, self.half_track_rear);
             // The dynamic part, kept where the blend uses it.
             let (uf_l, uf_r) = (u - r * tf, u + r * tf);
