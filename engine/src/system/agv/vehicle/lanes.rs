@@ -6,8 +6,7 @@
 
 use super::super::lanes::{F, LANES, M, all, any, clamp, lanes, select};
 use super::super::params::GRAVITY;
-use super::super::tire::{fiala_lateral, lateral_capacity};
-use super::{PSI, R, U, V, Vehicle, sin_cos_small};
+use super::{COS, PSI, R, SIN, U, V, Vehicle, sin_cos_small};
 
 /// `Input` per lane.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -140,7 +139,7 @@ impl Vehicle {
                 let ratio = vy / vx.max(self.min_wheel_speed);
                 let tan_alpha = if vy == 0.0 { 0.0 } else { ratio };
                 let cap = lateral_capacity(grip[i], fx[i]);
-                let fy = fiala_lateral(tan_alpha, self.stiffness_front * fz[i], cap);
+                let fy = fiala(tan_alpha, self.stiffness_front * fz[i], cap);
                 fxb[i] = cd * fx[i] - sd * fy;
                 fyb[i] = sd * fx[i] + cd * fy;
             }
@@ -149,7 +148,7 @@ impl Vehicle {
                 let tan_alpha = if vr == 0.0 { 0.0 } else { ratio };
                 let cap = lateral_capacity(grip[i], fx[i]);
                 fxb[i] = fx[i];
-                fyb[i] = fiala_lateral(tan_alpha, self.stiffness_rear * fz[i], cap);
+                fyb[i] = fiala(tan_alpha, self.stiffness_rear * fz[i], cap);
             }
             let force_x = fxb[0] + fxb[1] + fxb[2] + fxb[3] - drag[l];
             let force_y = fyb[0] + fyb[1] + fyb[2] + fyb[3];
@@ -197,13 +196,58 @@ impl Vehicle {
     }
 }
 
-/// `sin_cos_small` of each lane.
+/// `tire::fiala_lateral` with its early returns as selects (the same result).
+#[inline(always)]
+fn fiala(tan_alpha: f64, stiffness: f64, capacity: f64) -> f64 {
+    let z = stiffness * tan_alpha;
+    let az = z.abs();
+    let inv = 1.0 / capacity;
+    let sliding = -capacity.copysign(tan_alpha);
+    let brush = -(z - z * az * inv / 3.0 + z * z * z * inv * inv / 27.0);
+    let force = if az >= 3.0 * capacity { sliding } else { brush };
+    if capacity <= 0.0 || tan_alpha == 0.0 {
+        0.0
+    } else {
+        force
+    }
+}
+
+/// `tire::lateral_capacity` with the square root taken in every case (the same result).
+#[inline(always)]
+fn lateral_capacity(mu_fz: f64, fx: f64) -> f64 {
+    let left = (mu_fz * mu_fz - fx * fx).max(0.0).sqrt();
+    if fx == 0.0 { mu_fz } else { left }
+}
+
+/// `sin_cos_small` of each lane: the series in every lane, then the lanes at 0 and those
+/// beyond 1 rad (never a steer angle) replaced as the scalar function does.
 #[inline]
 pub fn sin_cos_lanes(x: &F) -> (F, F) {
     let mut s = [0.0; LANES];
     let mut c = [0.0; LANES];
+    let mut wide = false;
     for l in 0..LANES {
-        (s[l], c[l]) = sin_cos_small(x[l]);
+        let x = x[l];
+        let z = x * x;
+        let mut sp = SIN[8];
+        for &k in SIN[..8].iter().rev() {
+            sp = k + z * sp;
+        }
+        let mut cp = COS[9];
+        for &k in COS[..9].iter().rev() {
+            cp = k + z * cp;
+        }
+        let zero = x == 0.0;
+        s[l] = if zero { x } else { x + x * z * sp };
+        c[l] = if zero { 1.0 } else { 1.0 + z * cp };
+        wide |= x.abs() > 1.0;
+    }
+    if wide {
+        for l in 0..LANES {
+            if x[l].abs() > 1.0 {
+                (s[l], c[l]) = sin_cos_small(x[l]);
+            }
+        }
     }
     (s, c)
 }
