@@ -11,6 +11,10 @@ use super::Chain;
 /// States ranked per parallel task.
 const CHUNK: usize = 4096;
 
+/// The list lengths of a chunk's states, and their entries `(predecessor, q)` one after the
+/// other.
+type RankedChunk = (Vec<u32>, Vec<(u32, f64)>);
+
 /// The ranked predecessor lists of every state, in one array.
 pub struct RankedPredecessors {
     /// The list of state `s` is `start[s]..start[s + 1]`.
@@ -29,7 +33,7 @@ impl RankedPredecessors {
         );
         // Each chunk ranks its states' lists into its own buffer; the buffers are then joined
         // in state order.
-        let chunks: Vec<(Vec<u32>, Vec<(u32, f64)>)> = (0..n.div_ceil(CHUNK))
+        let chunks: Vec<RankedChunk> = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let states = c * CHUNK..((c + 1) * CHUNK).min(n);

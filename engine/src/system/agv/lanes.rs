@@ -7,6 +7,8 @@
 //! A lane that comes to rest and is held stops where the scalar loop breaks: its state is kept
 //! while the others go on, and the batch ends when every lane has stopped.
 
+#![allow(clippy::needless_range_loop)] // lane `l` of several parallel arrays at once
+
 use super::Agv;
 use super::vehicle::{R, State, U, V};
 use crate::system::SampleBatch;
