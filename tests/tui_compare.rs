@@ -346,9 +346,9 @@ fn a_deep_tree_shows_the_depth_where_the_guides_stop() {
     let r = app.results.clone().unwrap();
     let tree = &r.analysis.tree;
     let deepest = (0..tree.nodes.len() as u32)
-        .max_by_key(|&i| tree.nodes[i as usize].depth)
+        .max_by_key(|&i| tree.depth(i))
         .unwrap();
-    let depth = tree.nodes[deepest as usize].depth as usize;
+    let depth = tree.depth(deepest);
     assert!(depth > 25, "the tank at K = 40 goes deep: {depth}");
     app.tree.reveal(tree, &r.map, deepest);
     let s = screen(&mut app, 120, 36);

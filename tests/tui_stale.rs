@@ -124,7 +124,7 @@ fn select_deep_node(app: &mut App, rx: &Receiver<AppEvent>) {
     check_screen(app, "deep node selected");
     let r = app.results.as_ref().unwrap();
     let node = app.tree.selected_node().unwrap();
-    assert!(r.analysis.tree.nodes[node as usize].depth >= 3);
+    assert!(r.analysis.tree.depth(node) >= 3);
     // Nothing runs yet.
     assert!(rx.try_recv().is_err());
 }

@@ -1,7 +1,7 @@
-//! The headless command line: `check`, `map`, `run`, `forward`, `export`, `simulate` and
-//! `bench`, for scripts and tests. A thin front end over the engine: parse arguments, call the
-//! engine, render a report. Exit status 0 on success, 2 for invalid input, 1 for any other
-//! failure, 130 when interrupted.
+//! The headless command line: `check`, `map`, `merge`, `run`, `forward`, `export`, `simulate`,
+//! `refine`, `slurm` and `bench`, for scripts and tests. A thin front end over the engine:
+//! parse arguments, call the engine, render a report. Exit status 0 on success, 2 for invalid
+//! input, 1 for any other failure, 130 when interrupted.
 
 mod args;
 mod bench;
@@ -9,9 +9,11 @@ mod export;
 mod forward;
 mod maps;
 mod output;
-mod refine;
+pub(crate) mod refine;
 mod run;
+mod shard;
 mod simulate;
+mod slurm;
 
 pub use args::{
     AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy,
@@ -60,7 +62,15 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
                 w.write_all(report::check::text(&model).as_bytes())
             })
         }
-        Command::Map { scenario, format } => {
+        Command::Map {
+            scenario,
+            format,
+            shard: Some(shard),
+            output,
+        } => shard::map_shard(&scenario, &shard, output.as_deref(), format),
+        Command::Map {
+            scenario, format, ..
+        } => {
             let model = model::load(&scenario)?;
             let (map, cached) = maps::map_for(&model, globals)?;
             let text = match format {
@@ -78,6 +88,12 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
             top_event,
         } => export::execute(&scenario, format, &output, top_event.as_deref(), globals),
         Command::Forward(args) => forward::execute(args, globals),
+        Command::Merge {
+            dir,
+            scenario,
+            format,
+        } => shard::merge(&dir, scenario.as_deref(), format, globals),
+        Command::Slurm(args) => slurm::execute(args, globals),
     }
 }
 

@@ -68,6 +68,18 @@ impl App {
         self.results.as_ref().map(|r| &r.analysis)
     }
 
+    /// The key of the analysis on screen.
+    pub fn analysis_key(&self) -> Option<&AnalysisKey> {
+        self.results.as_ref().map(|r| &r.key)
+    }
+
+    /// The analysis on screen with the map it was computed on and its key, for a job.
+    pub(super) fn screen_parts(&self) -> Option<(Arc<Analysis>, Arc<Map>, AnalysisKey)> {
+        self.results
+            .as_ref()
+            .map(|r| (Arc::clone(&r.analysis), Arc::clone(&r.map), r.key.clone()))
+    }
+
     pub fn busy(&self) -> bool {
         self.jobs.iter().any(|j| !j.is_finished())
     }
@@ -126,6 +138,7 @@ impl App {
             return;
         }
         self.cancel_jobs(Some(JobKind::Analysis));
+        self.cancel_figure_jobs();
         self.counters.analyses += 1;
         let model = Arc::clone(&self.model);
         let params = self.params();
@@ -189,6 +202,7 @@ impl App {
             Ok(results) => {
                 let analysis = Arc::clone(&results.analysis);
                 let n = analysis.tree.nodes.len();
+                self.tree.set_weights(analysis.weights.node.clone());
                 self.tree.reset(&analysis.tree, &results.map);
                 self.status = match &analysis.tree.stop {
                     None => format!(
@@ -198,6 +212,7 @@ impl App {
                     Some(stop) => format!("BPA: {n} sequences; {stop}"),
                 };
                 self.results = Some(results);
+                self.on_new_analysis();
             }
             Err(AnalysisError::Cancelled) => self.status = "analysis cancelled".into(),
             Err(e) => {

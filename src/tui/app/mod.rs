@@ -4,14 +4,17 @@
 //! `editing` (the scenario editor and what an edit invalidates), `popups` (help, questions,
 //! prompts and messages) and `files` (save, open, export).
 
+pub mod confirm;
 mod editing;
 mod edits;
 mod export;
+pub mod figures;
 mod files;
 mod jobs;
 mod keys;
 mod popups;
 mod results;
+pub mod teach;
 
 pub use edits::Edit;
 pub use jobs::AnalysisKey;
@@ -49,6 +52,8 @@ pub enum AppEvent {
         job: u64,
         result: Result<Results, AnalysisError>,
     },
+    /// A figure computed after the analysis (importance, uncertainty, confirmation, refinement).
+    Figures(figures::FiguresEvent),
     Tick,
 }
 
@@ -64,6 +69,10 @@ pub enum View {
     Tree,
     Grid,
     Chart,
+    /// The importance of each component event.
+    Importance,
+    /// The BPA one depth at a time, for teaching.
+    Teach,
 }
 
 /// The field being typed into.
@@ -150,6 +159,10 @@ pub struct App {
     pub tree_height: usize,
     /// The map cache's directory (`None`: no cache).
     pub cache: Option<PathBuf>,
+    /// Importance, uncertainty, confirmation and refinement.
+    pub figures: figures::Figures,
+    /// The step-by-step BPA of the teaching view.
+    pub teach: Option<teach::Teaching>,
     tx: Sender<AppEvent>,
 }
 
@@ -206,6 +219,8 @@ impl App {
             counters: Counters::default(),
             tree_height: 20,
             cache,
+            figures: figures::Figures::default(),
+            teach: None,
             tx,
         };
         app.start_map(false);
@@ -222,6 +237,7 @@ impl App {
                 result,
             } => self.on_map_done(job, identity, result),
             AppEvent::AnalysisDone { job, result } => self.on_analysis_done(job, result),
+            AppEvent::Figures(event) => self.on_figures(event),
         }
         self.jobs.retain(|j| !j.is_finished());
     }
@@ -247,6 +263,8 @@ impl App {
                 View::Tree => Context::Tree,
                 View::Grid => Context::Grid,
                 View::Chart => Context::Chart,
+                View::Importance => Context::Global,
+                View::Teach => Context::Teach,
             },
             Focus::Detail => Context::Tree,
         }

@@ -15,7 +15,7 @@ use crate::tui::app::{App, Figures, Focus};
 use crate::tui::keymap::Action;
 use ccmt_engine::report::{fmt_number, fmt_probability};
 
-const NOTE: &str = "Forward evolution P(k+1) = Q P(k) from the initial cell, with the Top Event absorbing: the probability of having reached it by step k. The dotted curve is the pinned reference design (P pins the current one); the vertical line is the cursor (h/l).";
+const NOTE: &str = "Forward evolution P(k+1) = Q P(k) from the initial cell, with the Top Event absorbing: the probability of having reached it by step k. The dotted curve is the pinned reference design (P pins the current one); the vertical line is the cursor (h/l). With the band on (u), the 5 % and 95 % curves come from sampling the failure data's error factors or bounds on the same map.";
 
 /// Probabilities below this are drawn at it.
 const FLOOR: f64 = 1e-16;
@@ -53,13 +53,46 @@ fn curve_style(theme: Theme, color: Color) -> Style {
     }
 }
 
+/// A curve as the chart draws it: (step, log10 P).
+type Points = Vec<(f64, f64)>;
+
+/// The 5 and 95 % curves of the failure data's uncertainty, when the band is on and sampled
+/// for the analysis on screen.
+fn band_points(app: &App) -> Option<(Points, Points)> {
+    if !app.figures.band {
+        return None;
+    }
+    let Some(Ok(u)) = app.uncertainty() else {
+        return None;
+    };
+    let low: Vec<f64> = u.curve.iter().map(|q| q.p05).collect();
+    let high: Vec<f64> = u.curve.iter().map(|q| q.p95).collect();
+    Some((points(&low), points(&high)))
+}
+
+/// What the title says of the band.
+fn band_note(app: &App) -> String {
+    if !app.figures.band {
+        return String::new();
+    }
+    match app.uncertainty() {
+        Some(Ok(u)) => format!(" · 5–95 % band of {} samples", u.samples),
+        Some(Err(_)) => " · no band (see the status line)".to_string(),
+        None if !app.has_uncertain_data() => " · no band: no uncertain failure data".to_string(),
+        None => " · sampling the band…".to_string(),
+    }
+}
+
 pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     let event = app.results.as_ref().map_or_else(
         || app.model.top_events[app.event].name.clone(),
         |r| r.figures.event.clone(),
     );
     let block = theme.block(
-        format!(" P({event} by step k) · forward evolution "),
+        format!(
+            " P({event} by step k) · forward evolution{} ",
+            band_note(app)
+        ),
         focused(app, Focus::Main),
     );
     let mut inner = block.inner(area);
@@ -99,9 +132,11 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     .areas(inner);
     let current = points(values);
     let pinned = reference.map(|f| points(&f.curve));
+    let band = band_points(app);
     let lowest = current
         .iter()
         .chain(pinned.iter().flatten())
+        .chain(band.iter().flat_map(|(lo, hi)| lo.iter().chain(hi)))
         .map(|p| p.1)
         .fold(0.0f64, f64::min)
         .floor()
@@ -157,6 +192,25 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             ),
             theme.dim(),
         )),
+    }
+    if let Some((low, high)) = &band {
+        let style = curve_style(theme, Color::Yellow);
+        let at = |p: &Points| 10f64.powf(p.last().map_or(FLOOR.log10(), |p| p.1));
+        legend.push(Span::styled("   · ", style));
+        legend.push(Span::raw(format!(
+            "5–95 %: {} – {}",
+            fmt_probability(at(low)),
+            fmt_probability(at(high))
+        )));
+        for data in [high, low] {
+            datasets.push(
+                Dataset::default()
+                    .marker(Marker::Dot)
+                    .graph_type(GraphType::Line)
+                    .style(style)
+                    .data(data),
+            );
+        }
     }
     datasets.push(
         Dataset::default()

@@ -28,7 +28,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     }
     let lines = match (&app.results, app.tree.selected_node()) {
         (Some(r), Some(node)) if node != ROOT => {
-            node_lines(&r.model, &r.analysis.tree, &r.map, node, theme)
+            node_lines(app, &r.model, &r.analysis.tree, &r.map, node, theme)
         }
         (Some(r), _) => event_lines(&r.model, &r.analysis.tree, theme),
         _ => vec![Line::styled("select a node of the tree", theme.dim())],
@@ -40,6 +40,7 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
 }
 
 fn node_lines<'a>(
+    app: &App,
     model: &Model,
     tree: &ccmt_engine::bpa::Tree,
     map: &Map,
@@ -55,8 +56,8 @@ fn node_lines<'a>(
         Span::styled(format!("Cell {}", view.vector_text), theme.title()),
         Span::raw(format!(
             "  · {} step{} to {event}",
-            n.depth,
-            if n.depth == 1 { "" } else { "s" }
+            tree.depth(node),
+            if tree.depth(node) == 1 { "" } else { "s" }
         )),
     ])];
     for r in &view.ranges {
@@ -142,6 +143,10 @@ fn node_lines<'a>(
         ),
         theme.title(),
     ));
+    if let Some(a) = app.analysis() {
+        out.extend(super::figures::weight_lines(app, a, node, theme));
+        out.extend(super::figures::confirmation_lines(app, a, node, theme));
+    }
     out.push(Line::raw(""));
     out.push(Line::styled("The sequence", theme.title()));
     let path = tree.path(node);

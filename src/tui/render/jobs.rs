@@ -79,6 +79,17 @@ pub fn render(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 p.ratio(),
                 format!("{} · elapsed {}", p.note, seconds(p.elapsed)),
             ),
+            _ => (
+                p.ratio(),
+                format!(
+                    "{}/{} · {} · elapsed {} · ETA {}",
+                    p.done,
+                    p.known,
+                    p.note,
+                    seconds(p.elapsed),
+                    p.eta().map_or("…".to_string(), seconds)
+                ),
+            ),
         };
         let mut spans = vec![
             Span::styled(format!(" {:<14}", job.kind.name()), theme.title()),

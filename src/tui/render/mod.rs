@@ -5,9 +5,12 @@
 mod chart;
 mod detail;
 mod editor;
+pub mod figures;
 mod grid;
+mod importance;
 mod jobs;
 mod popup;
+mod teach;
 mod tree;
 
 use ratatui::Frame;
@@ -118,14 +121,28 @@ pub fn draw(frame: &mut Frame<'_>, app: &mut App, theme: Theme) {
         return;
     }
     let jobs_height = jobs::height(app);
+    let warning = app.artifact_warning();
     let [header, body, status, keys] = Layout::vertical([
-        Constraint::Length(1),
+        Constraint::Length(1 + u16::from(warning.is_some())),
         Constraint::Min(10),
         Constraint::Length(jobs_height),
         Constraint::Length(1),
     ])
     .areas(area);
     render_header(frame, app, theme, header);
+    if let Some(warning) = warning {
+        let [_, line] =
+            Layout::vertical([Constraint::Length(1), Constraint::Length(1)]).areas(header);
+        frame.render_widget(Paragraph::new(warning).style(theme.warn()), line);
+    }
+    if app.view == View::Teach {
+        // The whole body, for a projector.
+        teach::render(frame, app, theme, body);
+        jobs::render(frame, app, theme, status);
+        render_keybar(frame, app, theme, keys);
+        popup::render(frame, app, theme, area);
+        return;
+    }
     // The editor takes a third of a wide screen, at most 46 columns, for whole field names.
     let editor_width = (body.width / 3).clamp(34, 46).min(body.width / 3);
     if body.width >= 140 {
@@ -158,6 +175,8 @@ fn render_main(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         View::Tree => tree::render(frame, app, theme, area),
         View::Grid => grid::render(frame, app, theme, area),
         View::Chart => chart::render(frame, app, theme, area),
+        View::Importance => importance::render(frame, app, theme, area),
+        View::Teach => teach::render(frame, app, theme, area),
     }
 }
 
@@ -192,6 +211,9 @@ fn render_header(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     } else {
         Span::styled("no results", theme.dim())
     });
+    if app.analysis_is_current() {
+        spans.extend(figures::header_coverage(app, theme));
+    }
     if let Some(edits) = app.edits_summary() {
         spans.push(Span::styled(format!(" · {edits}"), theme.warn()));
     }
@@ -224,6 +246,7 @@ fn keybar_actions(context: Context, editing: bool) -> Vec<Action> {
         ],
         Context::Grid => vec![XAxis, YAxis, ConfigFilter, ZoomIn, ZoomOut],
         Context::Chart => vec![CursorLeft, CursorRight, PinReference],
+        Context::Teach => vec![TeachNext, TeachBack, TeachDown, ViewTree],
         Context::Global | Context::Popup | Context::Confirm | Context::Input => vec![],
     };
     list.extend([
@@ -275,6 +298,10 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
                 Action::CursorLeft => "←",
                 Action::CursorRight => "→",
                 Action::PinReference => "pin",
+                Action::TeachNext => "next depth",
+                Action::TeachBack => "back",
+                Action::TeachDown => "scroll",
+                Action::ViewTree => "tree",
                 Action::FocusNext => "pane",
                 Action::ViewGrid => "grid",
                 Action::BuildMap => "map",
@@ -291,7 +318,7 @@ fn render_keybar(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
             let Some(key) = app.keymap.keys(a).first() else {
                 continue;
             };
-            let label = if matches!(a, Action::EditorDown | Action::TreeDown) {
+            let label = if matches!(a, Action::EditorDown | Action::TreeDown | Action::TeachDown) {
                 "j/k".to_string()
             } else {
                 key.to_string()
