@@ -211,11 +211,12 @@ fn render_header(frame: &mut Frame<'_>, app: &App, theme: Theme, area: Rect) {
     } else {
         Span::styled("no results", theme.dim())
     });
-    if app.analysis_is_current() {
-        spans.extend(figures::header_coverage(app, theme));
-    }
+    // The edits before the coverage: on a narrow terminal what differs from the file shows.
     if let Some(edits) = app.edits_summary() {
         spans.push(Span::styled(format!(" · {edits}"), theme.warn()));
+    }
+    if app.analysis_is_current() {
+        spans.extend(figures::header_coverage(app, theme));
     }
     if app.auto_rebuild {
         spans.push(Span::styled(" · auto-rebuild", theme.dim()));
