@@ -6,6 +6,7 @@
 pub mod cli;
 pub mod exit;
 pub mod interrupt;
+pub mod printable;
 pub mod tui;
 
 /// The scenario `ccmt` opens with no argument (the paper baseline), embedded so that it runs

@@ -10,7 +10,10 @@ fn main() {
     let cli = Cli::parse();
     ccmt::interrupt::catch_interrupts();
     if let Err(e) = dispatch(cli) {
-        eprintln!("error: {e}");
+        if matches!(e, ExitError::Interrupted) {
+            ccmt::interrupt::end_interrupted();
+        }
+        eprintln!("error: {}", ccmt::printable::printable(&e.to_string()));
         std::process::exit(e.exit_code());
     }
 }

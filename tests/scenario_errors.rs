@@ -18,10 +18,10 @@ fn expected_message(path: &Path) -> String {
     let message = line
         .strip_prefix("# expect: ")
         .unwrap_or_else(|| panic!("{} has no `# expect:` line", path.display()));
-    let memory = ccmt_engine::model::physical_memory()
-        .map(ccmt_engine::model::human_bytes)
+    let limit = ccmt_engine::resources::memory_limit()
+        .map(|l| l.describe())
         .unwrap_or_default();
-    message.replace("{memory}", &memory)
+    message.replace("{limit}", &limit)
 }
 
 /// `file:line:col: `key`: …` → (line, last named segment of the key, whether the key ends in

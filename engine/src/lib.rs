@@ -9,11 +9,12 @@
 //! of `docs/semantics.md`, which states what is computed, term by term.
 //!
 //! Layers, each importing only those above it in this list: `format`, `space`, `random`,
-//! `fsutil`;
+//! `fsutil`, `bounded`, `resources`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
 //! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
 //! `export`, `synthetic`; `jobs`.
 
+pub mod bounded;
 pub mod bpa;
 pub mod components;
 pub mod confirm;
@@ -29,6 +30,7 @@ pub mod montecarlo;
 pub mod random;
 pub mod refine;
 pub mod report;
+pub mod resources;
 pub mod scenario;
 pub mod space;
 pub mod synthetic;

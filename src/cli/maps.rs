@@ -53,6 +53,7 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
                 CacheNote::NotUsed(_) => format!("note: {note}"),
                 CacheNote::NotSaved(..) => format!("warning: {note}"),
             };
+            let line = crate::printable::printable(&line);
             match &bar {
                 Some(bar) => bar.suspend(|| eprintln!("{line}")),
                 None => eprintln!("{line}"),
@@ -63,7 +64,18 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
         bar.finish_and_clear();
     }
     match result {
-        Ok((map, origin)) => Ok((map, origin == MapOrigin::Cache)),
+        Ok((map, origin)) => {
+            // A run interrupted after its map was built leaves no cache entry behind.
+            if origin == MapOrigin::Built
+                && let Some(dir) = globals.cache.as_deref()
+            {
+                let key = ccmt_engine::map::cache::key(&model.map_identity());
+                crate::interrupt::discard_if_interrupted(ccmt_engine::map::cache::path(
+                    dir, &key,
+                ));
+            }
+            Ok((map, origin == MapOrigin::Cache))
+        }
         Err(MapError::Cancelled) => Err(ExitError::Interrupted),
         Err(e) => Err(ExitError::Failure(e.to_string())),
     }

@@ -149,7 +149,7 @@ pub fn execute(args: RefineArgs, globals: &Globals) -> Result<(), ExitError> {
         RefineError::RandomQuadrature | RefineError::Invalid(_) => ExitError::Input(e.to_string()),
         e => ExitError::Failure(e.to_string()),
     })?;
-    let original = std::fs::read_to_string(&args.scenario).map_err(|e| {
+    let original = ccmt_engine::scenario::read_text(&args.scenario).map_err(|e| {
         ExitError::Failure(format!(
             "cannot read {} again: {e}",
             args.scenario.display()

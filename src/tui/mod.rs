@@ -27,6 +27,9 @@ use keymap::Keymap;
 /// restored on a panic uses it.
 pub const PANIC_TEST_VARIABLE: &str = "CCMT_TEST_PANIC";
 
+/// Keymap files larger than this are refused before they are parsed.
+pub const MAX_KEYMAP_BYTES: u64 = 1024 * 1024;
+
 /// Where a user keymap is looked for when `--keymap` is not given.
 pub fn user_keymap_path() -> Option<PathBuf> {
     let base = std::env::var_os("XDG_CONFIG_HOME")
@@ -45,7 +48,7 @@ pub fn load_keymap(explicit: Option<&Path>) -> Result<Keymap, ExitError> {
     match path {
         None => Ok(Keymap::default_keys()),
         Some(p) => {
-            let text = std::fs::read_to_string(&p).map_err(|e| {
+            let text = ccmt_engine::bounded::read_text(&p, MAX_KEYMAP_BYTES).map_err(|e| {
                 ExitError::Input(format!("{}: cannot read the keymap: {e}", p.display()))
             })?;
             Keymap::with_user_file(&text, &p.display().to_string()).map_err(ExitError::Input)

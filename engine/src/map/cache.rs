@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::csr::{Csr, Reader};
+use crate::bounded::BoundedReadError;
 use super::{Map, MapIdentity, MapStats};
 use crate::space::RegionId;
 
@@ -126,13 +127,33 @@ pub fn save(dir: &Path, identity: &MapIdentity, map: &Map) -> std::io::Result<Pa
     Ok(target)
 }
 
+/// The largest cache file an identity's map can have: every regular and sink region in the
+/// table, under every configuration, with at most one entry per sample point (at most 10 bytes
+/// an entry: index and count), plus the key and the fixed fields; and never more than half the
+/// memory this process may use, since the file is read whole and then decoded beside itself.
+fn largest_file(identity: &MapIdentity) -> u64 {
+    let space = &identity.space;
+    let regions = space.total_regions();
+    let configs = u64::from(space.configs());
+    let samples = u64::from(identity.quadrature.samples_per_cell());
+    let rows = regions.saturating_mul(configs);
+    let by_shape = rows
+        .saturating_mul(samples.saturating_mul(10).saturating_add(4))
+        .saturating_add(regions.saturating_mul(8))
+        .saturating_add(1 << 20);
+    let by_memory = crate::resources::memory_limit().map_or(u64::MAX, |l| l.bytes / 2);
+    by_shape.min(by_memory)
+}
+
 /// Loads the cached map of an identity, checking everything before trusting it.
 pub fn load(dir: &Path, identity: &MapIdentity) -> Result<Map, CacheMiss> {
     let key = key(identity);
     let file = path(dir, &key);
-    let bytes = match std::fs::read(&file) {
+    let bytes = match crate::bounded::read_bytes(&file, largest_file(identity)) {
         Ok(b) => b,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(CacheMiss::Absent),
+        Err(BoundedReadError::Io(e)) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(CacheMiss::Absent);
+        }
         Err(e) => return Err(CacheMiss::Unreadable(file, e.to_string())),
     };
     let corrupt = |why: &'static str| CacheMiss::Corrupt(file.clone(), why);
@@ -186,6 +207,16 @@ fn decode(body: &[u8], identity: &MapIdentity) -> Option<Map> {
     for _ in 0..configs {
         let m = Csr::read_from(&mut r, n, samples)?;
         if m.rows() != n {
+            return None;
+        }
+        // Every sample point of a simulated cell lands in exactly one region: a row that does
+        // not account for all of them would turn into probabilities that do not sum to one.
+        let whole = (0..n).all(|i| {
+            let row = m.row(i);
+            let sum: u64 = (0..row.targets.len()).map(|k| u64::from(row.count(k))).sum();
+            sum == 0 || sum == u64::from(samples)
+        });
+        if !whole {
             return None;
         }
         rows.push(m);

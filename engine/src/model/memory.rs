@@ -35,24 +35,21 @@ pub fn estimate_memory(space: &CellSpace, quadrature: &Quadrature) -> MemoryEsti
 
 /// Physical memory of this machine, when it can be read.
 pub fn physical_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemTotal:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+    crate::resources::physical_memory()
 }
 
 pub(super) fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result<(), Problem> {
     let estimate = estimate_memory(space, quadrature);
-    if let Some(memory) = physical_memory()
-        && estimate.bytes > memory
+    if let Some(limit) = crate::resources::memory_limit()
+        && estimate.bytes > limit.bytes
     {
         return Err(Problem::new(
             KeyPath::root().key("variables"),
             format!(
-                "a full map of {} cells needs about {} of memory; this machine has {}. Use fewer cells, fewer points, or extent = \"reachable\"",
+                "a full map of {} cells needs about {} of memory; {}. Use fewer cells, fewer points, or extent = \"reachable\"",
                 estimate.cells,
                 human_bytes(estimate.bytes),
-                human_bytes(memory)
+                limit.describe()
             ),
         ));
     }
@@ -69,16 +66,5 @@ pub(super) fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result
 }
 
 pub fn human_bytes(bytes: u64) -> String {
-    const UNITS: [&str; 6] = ["B", "KiB", "MiB", "GiB", "TiB", "PiB"];
-    let mut value = bytes as f64;
-    let mut unit = 0;
-    while value >= 1024.0 && unit + 1 < UNITS.len() {
-        value /= 1024.0;
-        unit += 1;
-    }
-    if unit == 0 {
-        format!("{bytes} B")
-    } else {
-        format!("{value:.1} {}", UNITS[unit])
-    }
+    crate::resources::human_bytes(bytes)
 }

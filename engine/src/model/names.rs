@@ -7,7 +7,11 @@ use crate::scenario::source::{KeyPath, Problem, nearest};
 use crate::space::{CellSpace, Discrete};
 
 pub(super) fn check_name(name: &str, key: &KeyPath) -> Result<(), Problem> {
-    if name.is_empty() || name.contains(char::is_whitespace) || name.contains(['.', '[', ']']) {
+    if name.is_empty()
+        || name.contains(char::is_whitespace)
+        || name.contains(char::is_control)
+        || name.contains(['.', '[', ']'])
+    {
         return Err(Problem::new(
             key.clone(),
             format!(

@@ -70,14 +70,17 @@ pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
     if meta.is_dir() {
         return Err(fail("is a directory; give a scenario file (.toml)".into()));
     }
-    if meta.len() > MAX_SCENARIO_BYTES {
-        return Err(fail(format!(
+    let bytes = crate::bounded::read_bytes(path, MAX_SCENARIO_BYTES).map_err(|e| match e {
+        crate::bounded::BoundedReadError::TooLarge { .. } => fail(format!(
             "the file is {} bytes; a scenario is at most {} bytes",
             meta.len(),
             MAX_SCENARIO_BYTES
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read the file: {e}")))?;
+        )),
+        crate::bounded::BoundedReadError::NotRegular(kind) => fail(format!(
+            "is {kind}, not a regular file; give a scenario file (.toml)"
+        )),
+        e => fail(e.to_string()),
+    })?;
     let text = String::from_utf8(bytes).map_err(|e| {
         let at = e.utf8_error().valid_up_to();
         let before = &e.as_bytes()[..at];

@@ -139,29 +139,23 @@ impl VehicleParams {
         };
         let path = base_dir.join(name);
         let origin = path.display().to_string();
-        let meta = std::fs::metadata(&path).map_err(|e| {
-            Problem::new(
-                key.clone(),
-                format!(
-                    "cannot read vehicle file {origin}: {e}; the path is relative to the \
-                     scenario's folder (leave `vehicle` out for the built-in 2009 Lincoln MKS)"
-                ),
-            )
-        })?;
-        if meta.len() > MAX_VEHICLE_BYTES {
-            return Err(Problem::new(
-                key,
-                format!(
+        let text = crate::bounded::read_text(&path, MAX_VEHICLE_BYTES).map_err(|e| {
+            let why = match e {
+                crate::bounded::BoundedReadError::TooLarge { .. } => format!(
                     "vehicle file {origin} is {} bytes; at most {MAX_VEHICLE_BYTES}",
-                    meta.len()
+                    std::fs::metadata(&path).map_or(0, |m| m.len())
                 ),
-            ));
-        }
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            Problem::new(
-                key.clone(),
-                format!("cannot read vehicle file {origin}: {e}"),
-            )
+                crate::bounded::BoundedReadError::Io(e)
+                    if e.kind() == std::io::ErrorKind::NotFound =>
+                {
+                    format!(
+                        "cannot read vehicle file {origin}: {e}; the path is relative to the \
+                         scenario's folder (leave `vehicle` out for the built-in 2009 Lincoln MKS)"
+                    )
+                }
+                e => format!("vehicle file {origin}: {e}"),
+            };
+            Problem::new(key.clone(), why)
         })?;
         Self::from_toml(&origin, &text)
             .map_err(|m| Problem::new(key, format!("in the vehicle file: {m}")))
