@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt;
 
+use ccmt_engine::scenario::{KeyPath, Problem, SourceMap};
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 pub const DEFAULT_KEYMAP: &str = include_str!("../../assets/keymap.toml");
@@ -259,19 +260,40 @@ impl Keymap {
     }
 
     fn merge(&mut self, text: &str, origin: &str) -> Result<(), String> {
+        let root = toml::de::DeTable::parse(text).map_err(|e| {
+            SourceMap::without_spans(origin, text)
+                .at_span(
+                    e.span(),
+                    String::new(),
+                    format!(
+                        "TOML syntax error: {}",
+                        e.message().lines().next().unwrap_or("").trim()
+                    ),
+                )
+                .to_string()
+        })?;
+        let source = SourceMap::new(origin, text, root.get_ref());
+        let fail = |key: KeyPath, message: String| source.locate(Problem::new(key, message));
         let table: toml::Table =
             toml::from_str(text).map_err(|e| format!("{origin}: {}", e.message()))?;
+        let mut named = Vec::new();
         for (section, value) in table {
+            let at = KeyPath::root().key(&section);
             let Some(context) = Context::ALL.into_iter().find(|c| c.table() == section) else {
-                return Err(format!(
-                    "{origin}: unknown section [{section}] (valid: {})",
-                    Context::ALL.map(Context::table).join(", ")
-                ));
+                return Err(fail(
+                    at,
+                    format!(
+                        "unknown section [{section}] (valid: {})",
+                        Context::ALL.map(Context::table).join(", ")
+                    ),
+                )
+                .to_string());
             };
             let toml::Value::Table(actions) = value else {
-                return Err(format!("{origin}: [{section}] must be a table"));
+                return Err(fail(at, format!("[{section}] must be a table")).to_string());
             };
             for (name, keys) in actions {
+                let at = at.key(&name);
                 let Some(&action) = Action::ALL
                     .iter()
                     .find(|a| a.context() == context && a.name() == name)
@@ -281,29 +303,40 @@ impl Keymap {
                         .filter(|a| a.context() == context)
                         .map(|a| a.name())
                         .collect();
-                    return Err(format!(
-                        "{origin}: [{section}] has no action `{name}` (valid: {})",
-                        valid.join(", ")
-                    ));
+                    return Err(fail(
+                        at,
+                        format!(
+                            "[{section}] has no action `{name}` (valid: {})",
+                            valid.join(", ")
+                        ),
+                    )
+                    .to_string());
                 };
                 let toml::Value::Array(list) = keys else {
-                    return Err(format!(
-                        "{origin}: [{section}] {name} must be an array of keys"
-                    ));
+                    return Err(fail(at, "must be an array of keys".into()).to_string());
                 };
                 let mut parsed = Vec::with_capacity(list.len());
-                for k in list {
+                for (i, k) in list.into_iter().enumerate() {
                     let toml::Value::String(s) = k else {
-                        return Err(format!("{origin}: [{section}] {name}: keys are strings"));
+                        return Err(fail(at.index(i), "keys are strings".into()).to_string());
                     };
-                    parsed.push(
-                        Key::parse(&s).map_err(|e| format!("{origin}: [{section}] {name}: {e}"))?,
-                    );
+                    parsed.push(Key::parse(&s).map_err(|e| fail(at.index(i), e).to_string())?);
                 }
                 self.keys.insert(action, parsed);
+                named.push(action);
             }
         }
-        Ok(())
+        super::keymap_check::check(self).map_err(|problem| {
+            // Point at the binding the file gives, else at the first one.
+            let at = |a: Action| KeyPath::root().key(a.context().table()).key(a.name());
+            let action = problem
+                .actions
+                .iter()
+                .copied()
+                .find(|&a| named.contains(&a))
+                .unwrap_or(problem.actions[0]);
+            fail(at(action), problem.message).to_string()
+        })
     }
 
     /// The action of a key in a context, or else in the global context (except over popups

@@ -6,10 +6,11 @@
 pub mod app;
 pub mod editor;
 pub mod keymap;
+pub mod keymap_check;
 pub mod render;
+pub mod terminal;
 pub mod tree;
 
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -81,22 +82,24 @@ pub fn run(
     keymap_file: Option<&Path>,
     cache: Option<PathBuf>,
 ) -> Result<(), ExitError> {
-    if !std::io::stdout().is_terminal() || !std::io::stdin().is_terminal() {
-        return Err(ExitError::Input(
-            "the explorer needs a terminal; for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)".into(),
-        ));
-    }
+    // The files first: a bad keymap or scenario is reported the same with or without a
+    // terminal.
     let (document, model) = open_document(path)?;
     let keymap = load_keymap(keymap_file)?;
+    terminal::check_usable()?;
     let (tx, rx) = mpsc::channel();
     let app = App::with_cache(document, model, keymap, tx.clone(), cache);
     let mut terminal = ratatui::try_init()
         .map_err(|e| ExitError::Failure(format!("cannot set up the terminal: {e}")))?;
+    // A signal the loop does not see in time ends the process from its own thread, which
+    // gives the terminal back first.
+    crate::interrupt::restore_terminal_with(Some(ratatui::restore));
     let stop = Arc::new(AtomicBool::new(false));
     let reader = spawn_reader(tx, Arc::clone(&stop));
     let result = event_loop(&mut terminal, app, &rx);
     stop.store(true, Ordering::Relaxed);
     ratatui::restore();
+    crate::interrupt::restore_terminal_with(None);
     let _ = reader.join();
     result
 }
@@ -104,6 +107,12 @@ pub fn run(
 fn spawn_reader(tx: Sender<AppEvent>, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         while !stop.load(Ordering::Relaxed) {
+            if terminal::hung_up() {
+                terminal::TERMINAL_LOST.store(true, Ordering::SeqCst);
+                // Wakes the main loop, which then sees the flag.
+                let _ = tx.send(AppEvent::Tick);
+                break;
+            }
             match event::poll(Duration::from_millis(50)) {
                 Ok(true) => {
                     let sent = match event::read() {
@@ -112,14 +121,22 @@ fn spawn_reader(tx: Sender<AppEvent>, stop: Arc<AtomicBool>) -> std::thread::Joi
                         }
                         Ok(Event::Resize(..)) => tx.send(AppEvent::Resize),
                         Ok(_) => Ok(()),
-                        Err(_) => break,
+                        Err(_) => {
+                            terminal::TERMINAL_LOST.store(true, Ordering::SeqCst);
+                            let _ = tx.send(AppEvent::Tick);
+                            break;
+                        }
                     };
                     if sent.is_err() {
                         break;
                     }
                 }
                 Ok(false) => {}
-                Err(_) => break,
+                Err(_) => {
+                    terminal::TERMINAL_LOST.store(true, Ordering::SeqCst);
+                    let _ = tx.send(AppEvent::Tick);
+                    break;
+                }
             }
         }
     })
@@ -147,7 +164,7 @@ fn event_loop(
         } else {
             Duration::from_millis(500)
         };
-        match rx.recv_timeout(timeout) {
+        match terminal::recv_watching(rx, timeout) {
             Ok(event) => app.handle(event),
             Err(RecvTimeoutError::Timeout) => app.handle(AppEvent::Tick),
             Err(RecvTimeoutError::Disconnected) => break,
@@ -155,14 +172,20 @@ fn event_loop(
         while let Ok(event) = rx.try_recv() {
             app.handle(event);
         }
-        // SIGTERM (or SIGINT from outside the terminal) ends the explorer at once.
-        if app.quit || crate::interrupt::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        // SIGTERM, SIGHUP (or SIGINT from outside the terminal), or a terminal that went
+        // away, ends the explorer at once.
+        if app.quit || terminal::should_end() {
             break;
         }
     }
     app.shutdown(Duration::from_millis(200));
     if crate::interrupt::INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
         return Err(ExitError::Interrupted);
+    }
+    if terminal::TERMINAL_LOST.load(Ordering::SeqCst) {
+        return Err(ExitError::Failure(
+            "the terminal went away (hung up)".into(),
+        ));
     }
     Ok(())
 }

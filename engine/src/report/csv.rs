@@ -18,7 +18,7 @@ pub const HEADER: [&str; 8] = [
 
 pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     let mut w = csv::Writer::from_writer(out);
-    w.write_record(HEADER)?;
+    w.write_record(HEADER).map_err(io_error)?;
     let unit = ctx.time_unit();
     for_each_ranked(ctx, |s| {
         let cells: Vec<&str> = s.steps.iter().map(|st| st.vector_text.as_str()).collect();
@@ -40,8 +40,21 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
                 .collect::<Vec<_>>()
                 .join("; "),
             format!("{:e}", s.weight),
-        ])?;
+        ])
+        .map_err(io_error)?;
         Ok(())
     })?;
     w.flush()
+}
+
+/// The I/O error behind a CSV error, as it is: a closed pipe stays a `BrokenPipe` that the
+/// caller can recognise, instead of an opaque "other" error.
+fn io_error(e: csv::Error) -> std::io::Error {
+    if !matches!(e.kind(), csv::ErrorKind::Io(_)) {
+        return std::io::Error::other(e);
+    }
+    match e.into_kind() {
+        csv::ErrorKind::Io(e) => e,
+        _ => unreachable!("checked above"),
+    }
 }
