@@ -281,6 +281,9 @@ impl Cli {
         if self.threads == Some(0) {
             return Err(ExitError::Input("--threads must be at least 1".into()));
         }
+        if let Some(n) = self.threads {
+            super::limits::check_threads(n)?;
+        }
         Ok(Globals {
             progress: !self.quiet && std::io::stderr().is_terminal(),
             quiet: self.quiet,

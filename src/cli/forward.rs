@@ -9,6 +9,7 @@ use ccmt_engine::montecarlo::{
 use ccmt_engine::report::{self, forward::ContinuousCurve, forward::ForwardContext};
 use ccmt_engine::scenario::ParsedScenario;
 
+use super::limits;
 use super::output::{pretty, write_out};
 use super::{ConfirmArgs, ForwardArgs, Globals, TableFormat, chain_of, maps, top_event_index};
 use crate::exit::ExitError;
@@ -29,8 +30,17 @@ pub fn execute(args: ForwardArgs, globals: &Globals) -> Result<(), ExitError> {
         None => 0,
         Some(name) => top_event_index(&model, name)?,
     };
+    // Every step's probabilities are kept until the table is written.
+    let per_step = size_of::<ccmt_engine::markov::ForwardStep>()
+        + 8 * (model.top_events.len() + model.space.sink_count() as usize);
+    let kept = limits::product("--steps", &[steps as u64, 1 + per_step as u64])?;
+    limits::check_memory(&format!("--steps {steps}"), kept)?;
     let (map, _) = maps::map_for(&model, globals)?;
     let chain = chain_of(&model, &map)?;
+    // A step visits every transition of the chain once, at about a nanosecond each.
+    let transitions = map.stats.transitions.max(map.state_count() as u64);
+    let visits = limits::product("--steps", &[steps as u64, transitions])?;
+    limits::check_time(&format!("--steps {steps}"), visits as f64 * 1e-9)?;
     let evolution = chain.forward_until(&model.initial, steps, Some(&INTERRUPTED));
     if interrupted() {
         return Err(ExitError::Interrupted);
@@ -111,6 +121,11 @@ fn simulate_curve(
             )));
         }
     };
+    limits::check_steps_of_work(
+        &format!("--confirm {runs}"),
+        model,
+        &[runs, steps as u64],
+    )?;
     let start = Start::from_scenario(parsed, model);
     let request = SimulationRequest {
         model,

@@ -32,10 +32,15 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
             ));
         }
     };
+    // A reachable map grows level by level; it stops, before memory runs out, at the cells
+    // the memory this process may use can hold.
+    let estimate = model.memory_estimate();
+    let per_cell = estimate.bytes / estimate.cells.max(1);
+    let max_cells = ccmt_engine::resources::memory_limit().map(|l| l.bytes / per_cell.max(1));
     let control = BuildControl {
         cancel: Some(&INTERRUPTED),
         progress: Some(&report),
-        max_cells: None,
+        max_cells,
         endpoints: None,
     };
     let quiet = globals.quiet;
@@ -77,6 +82,14 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
             Ok((map, origin == MapOrigin::Cache))
         }
         Err(MapError::Cancelled) => Err(ExitError::Interrupted),
+        Err(MapError::TooManyCells {
+            reached, levels, ..
+        }) => Err(ExitError::Input(format!(
+            "the reachable map grew past {reached} cells after {levels} levels, about {} of memory; {}. Coarsen the partition, use fewer points, or narrow the bounds",
+            ccmt_engine::resources::human_bytes(reached.saturating_mul(per_cell)),
+            ccmt_engine::resources::memory_limit()
+                .map_or_else(String::new, |l| l.describe())
+        ))),
         Err(e) => Err(ExitError::Failure(e.to_string())),
     }
 }

@@ -7,6 +7,7 @@ mod args;
 mod bench;
 mod export;
 mod forward;
+pub mod limits;
 mod maps;
 mod output;
 mod refine;

@@ -82,6 +82,12 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
                     top.min(MAX_SAMPLED_SEQUENCES)
                 })
                 .collect();
+            // Each sample keeps a weight per listed sequence and the total.
+            let kept = super::limits::product(
+                "--uncertainty",
+                &[samples as u64, listed.len() as u64 + 1, 8],
+            )?;
+            super::limits::check_memory(&format!("--uncertainty {samples}"), kept)?;
             let request = UncertaintyRequest {
                 samples,
                 seed: args.seed,
@@ -190,6 +196,12 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, ExitError
         Some(0) => return Err(ExitError::Input("--node-cap must be at least 1".into())),
         Some(n) => n,
     };
+    // The tree of the search and, beside it, the weight of every node and the ranking.
+    let per_node = (size_of::<bpa::Node>() + 3 * size_of::<f64>() + size_of::<u32>()) as u64;
+    super::limits::check_memory(
+        &format!("a search tree of up to {node_cap} nodes (--node-cap or analysis.node_cap)"),
+        node_cap.saturating_mul(per_node),
+    )?;
     let event = match &args.top_event {
         None => 0,
         Some(name) => top_event_index(model, name)?,
@@ -281,6 +293,11 @@ fn confirm_sequences(
             )));
         }
     };
+    super::limits::check_steps_of_work(
+        &format!("--confirm {runs}"),
+        model,
+        &[runs, nodes.len() as u64 + 1, mission as u64],
+    )?;
     let request = ConfirmRequest {
         runs,
         seed: args.confirm_seed,

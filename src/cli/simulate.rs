@@ -98,6 +98,11 @@ pub fn execute(args: SimulateArgs, progress: bool) -> Result<(), ExitError> {
         ));
     }
     let steps = horizon_steps(&model, args.horizon.as_deref())?;
+    super::limits::check_steps_of_work(
+        &format!("--runs {}", args.runs),
+        &model,
+        &[args.runs, steps as u64, u64::from(args.checks_per_step)],
+    )?;
     let start = match &args.start_cell {
         None => Start::from_scenario(&parsed, &model),
         Some(vector) => {
