@@ -591,3 +591,123 @@ fn the_pipeline_accepts_the_shipped_scenarios_and_maps_the_small_ones() {
         pipeline(&drift[..end]).unwrap();
     }
 }
+
+// ---- the command line's counts ----
+
+/// Values at the edges of every numeric flag: zero, negatives, the ends of the integer types
+/// and one past them, floats that are not numbers, text. Values that are valid stay small, so
+/// that a case that is accepted finishes in moments and a hang is a finding.
+const EDGE_VALUES: &[&str] = &[
+    "0",
+    "1",
+    "-1",
+    "3",
+    "65535",
+    "65536",
+    "9223372036854775807",
+    "18446744073709551615",
+    "18446744073709551616",
+    "1e300",
+    "-1e-300",
+    "NaN",
+    "inf",
+    "x",
+    "",
+];
+
+/// `(command, flags it takes)`.
+const FLAGS: &[(&str, &[&str])] = &[
+    (
+        "run",
+        &[
+            "--depth",
+            "--truncation",
+            "--node-cap",
+            "--top",
+            "--tree-nodes",
+            "--mission-time",
+            "--uncertainty",
+            "--confirm",
+            "--confirm-bias",
+            "--confirm-factor",
+            "--confirm-min-hits",
+            "--confirm-warn",
+            "--threads",
+        ],
+    ),
+    ("forward", &["--steps", "--every", "--confirm", "--threads"]),
+    (
+        "simulate",
+        &["--runs", "--horizon", "--bias", "--checks-per-step", "--every", "--threads"],
+    ),
+];
+
+fn command_line() -> impl Strategy<Value = Vec<String>> {
+    (
+        prop::sample::select(FLAGS),
+        prop::collection::vec(
+            (any::<prop::sample::Index>(), prop::sample::select(EDGE_VALUES)),
+            1..3,
+        ),
+    )
+        .prop_map(|((command, flags), picks)| {
+            let mut args = Vec::new();
+            let mut rest = vec![command.to_string(), SHIPPED[0].to_string()];
+            if command == "simulate" {
+                rest.extend(["--runs".to_string(), "10".to_string()]);
+            }
+            for (index, value) in picks {
+                let flag = *index.get(flags);
+                let pair = [flag.to_string(), value.to_string()];
+                // --threads is a global option: before the command.
+                if flag == "--threads" {
+                    args.extend(pair);
+                } else {
+                    rest.extend(pair);
+                }
+            }
+            args.extend(rest);
+            args.push("--no-cache".into());
+            args
+        })
+}
+
+/// Every combination of edge values is refused with 2, or run to its end with 0 or 1: never
+/// a panic (101), an abort of the allocator (134), a hang (124) or a kill for memory (137),
+/// under a 2 GiB address-space limit.
+#[test]
+fn command_line_counts_at_their_edges() {
+    let cases = std::env::var("CCMT_FUZZ_CASES")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok())
+        .unwrap_or(256)
+        .div_ceil(4);
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    runner
+        .run(&command_line(), |args| {
+            let quoted: Vec<String> = args.iter().map(|a| format!("'{a}'")).collect();
+            let line = format!(
+                "ulimit -v 2097152; exec timeout 60 {} {} >/dev/null",
+                env!("CARGO_BIN_EXE_ccmt"),
+                quoted.join(" ")
+            );
+            let out = std::process::Command::new("bash")
+                .args(["-c", &line])
+                .output()
+                .unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            let code = out.status.code();
+            prop_assert!(
+                matches!(code, Some(0..=2)),
+                "ccmt {}: exit {code:?}: {err}",
+                args.join(" ")
+            );
+            prop_assert!(!err.contains("panicked"), "ccmt {}: {err}", args.join(" "));
+            Ok(())
+        })
+        .unwrap();
+}
