@@ -70,7 +70,9 @@ pub fn restore_terminal_with(restore: Option<fn()>) {
 /// entry of this run, the terminal restored. When another thread is already ending the
 /// process, waits for it.
 pub fn end_interrupted() -> ! {
-    let guard = ENDING.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    let guard = ENDING
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     std::mem::forget(guard);
     ccmt_engine::fsutil::abandon_all();
     let cleanup = cleanup();

@@ -638,7 +638,14 @@ const FLAGS: &[(&str, &[&str])] = &[
     ("forward", &["--steps", "--every", "--confirm", "--threads"]),
     (
         "simulate",
-        &["--runs", "--horizon", "--bias", "--checks-per-step", "--every", "--threads"],
+        &[
+            "--runs",
+            "--horizon",
+            "--bias",
+            "--checks-per-step",
+            "--every",
+            "--threads",
+        ],
     ),
 ];
 
@@ -646,7 +653,10 @@ fn command_line() -> impl Strategy<Value = Vec<String>> {
     (
         prop::sample::select(FLAGS),
         prop::collection::vec(
-            (any::<prop::sample::Index>(), prop::sample::select(EDGE_VALUES)),
+            (
+                any::<prop::sample::Index>(),
+                prop::sample::select(EDGE_VALUES),
+            ),
             1..3,
         ),
     )

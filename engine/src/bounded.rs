@@ -48,7 +48,9 @@ pub fn check_regular(path: &Path) -> Result<std::fs::Metadata, BoundedReadError>
     if meta.is_file() {
         Ok(meta)
     } else {
-        Err(BoundedReadError::NotRegular(kind_in_words(meta.file_type())))
+        Err(BoundedReadError::NotRegular(kind_in_words(
+            meta.file_type(),
+        )))
     }
 }
 
@@ -67,7 +69,9 @@ fn open_regular(path: &Path) -> Result<std::fs::File, BoundedReadError> {
     let file = options.open(path)?;
     let meta = file.metadata()?;
     if !meta.is_file() {
-        return Err(BoundedReadError::NotRegular(kind_in_words(meta.file_type())));
+        return Err(BoundedReadError::NotRegular(kind_in_words(
+            meta.file_type(),
+        )));
     }
     Ok(file)
 }

@@ -121,11 +121,7 @@ fn simulate_curve(
             )));
         }
     };
-    limits::check_steps_of_work(
-        &format!("--confirm {runs}"),
-        model,
-        &[runs, steps as u64],
-    )?;
+    limits::check_steps_of_work(&format!("--confirm {runs}"), model, &[runs, steps as u64])?;
     let start = Start::from_scenario(parsed, model);
     let request = SimulationRequest {
         model,

@@ -75,9 +75,7 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
                 && let Some(dir) = globals.cache.as_deref()
             {
                 let key = ccmt_engine::map::cache::key(&model.map_identity());
-                crate::interrupt::discard_if_interrupted(ccmt_engine::map::cache::path(
-                    dir, &key,
-                ));
+                crate::interrupt::discard_if_interrupted(ccmt_engine::map::cache::path(dir, &key));
             }
             Ok((map, origin == MapOrigin::Cache))
         }
@@ -87,8 +85,7 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
         }) => Err(ExitError::Input(format!(
             "the reachable map grew past {reached} cells after {levels} levels, about {} of memory; {}. Coarsen the partition, use fewer points, or narrow the bounds",
             ccmt_engine::resources::human_bytes(reached.saturating_mul(per_cell)),
-            ccmt_engine::resources::memory_limit()
-                .map_or_else(String::new, |l| l.describe())
+            ccmt_engine::resources::memory_limit().map_or_else(String::new, |l| l.describe())
         ))),
         Err(e) => Err(ExitError::Failure(e.to_string())),
     }

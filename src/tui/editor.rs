@@ -26,11 +26,8 @@ pub struct FileStamp {
 impl FileStamp {
     pub fn read(path: &Path) -> Option<Self> {
         let meta = std::fs::metadata(path).ok()?;
-        let text = ccmt_engine::bounded::read_text(
-            path,
-            ccmt_engine::scenario::MAX_SCENARIO_BYTES,
-        )
-        .ok()?;
+        let text = ccmt_engine::bounded::read_text(path, ccmt_engine::scenario::MAX_SCENARIO_BYTES)
+            .ok()?;
         Some(Self {
             len: meta.len(),
             modified: meta.modified().ok(),

@@ -49,7 +49,11 @@ fn check_clashes(map: &Keymap, context: Context) -> Result<(), KeymapProblem> {
 
 fn check_quit_reachable(map: &Keymap) -> Result<(), KeymapProblem> {
     let quitting = [Action::Quit, Action::ForceQuit];
-    let quit_keys: Vec<Key> = quitting.iter().flat_map(|&a| map.keys(a)).copied().collect();
+    let quit_keys: Vec<Key> = quitting
+        .iter()
+        .flat_map(|&a| map.keys(a))
+        .copied()
+        .collect();
     if quit_keys.is_empty() {
         return Err(KeymapProblem {
             actions: quitting.to_vec(),

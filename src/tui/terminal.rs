@@ -14,7 +14,8 @@ use crate::exit::ExitError;
 /// Set when the terminal is found hung up.
 pub static TERMINAL_LOST: AtomicBool = AtomicBool::new(false);
 
-const HEADLESS_HINT: &str = "for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)";
+const HEADLESS_HINT: &str =
+    "for scripts and pipes use the headless commands: ccmt check, map, run, forward (ccmt --help)";
 
 /// Refuses to start without a terminal that can show a full-screen interface: standard input
 /// and output must be terminals, and `TERM` must name one that moves the cursor (`dumb`, or no

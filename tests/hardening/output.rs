@@ -82,10 +82,19 @@ fn control_characters_in_names_are_escaped_in_every_text_output() {
         all.push("--no-cache");
         let out = run(&all);
         assert!(out.status.success(), "{args:?}: {}", stderr(&out));
-        assert!(!has_raw_control(&out.stdout), "{args:?}: raw control characters");
-        assert!(!has_raw_control(&out.stderr), "{args:?}: raw control characters");
+        assert!(
+            !has_raw_control(&out.stdout),
+            "{args:?}: raw control characters"
+        );
+        assert!(
+            !has_raw_control(&out.stderr),
+            "{args:?}: raw control characters"
+        );
         let text = String::from_utf8_lossy(&out.stdout);
-        assert!(text.contains("\\u001b") || args[0] == "forward", "{args:?}: {text}");
+        assert!(
+            text.contains("\\u001b") || args[0] == "forward",
+            "{args:?}: {text}"
+        );
     }
     // JSON stays JSON, and decodes to the very strings of the scenario.
     let out = run(&["run", s, "--format", "json", "--no-cache"]);
@@ -121,7 +130,10 @@ fn control_characters_in_messages_are_escaped() {
     let err = stderr(&out);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(!has_raw_control(&out.stderr), "{err:?}");
-    assert!(err.contains("name.toml:30:") && err.contains("cannot be a name"), "{err}");
+    assert!(
+        err.contains("name.toml:30:") && err.contains("cannot be a name"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -130,13 +142,11 @@ fn the_explorer_draws_no_control_character() {
     let scenario = hostile_scenario(dir.path());
     let (tx, _rx) = std::sync::mpsc::channel();
     let (doc, model) = ccmt::tui::editor::ScenarioDocument::open(&scenario).unwrap();
-    let mut app = ccmt::tui::app::App::new(doc, model, ccmt::tui::keymap::Keymap::default_keys(), tx);
-    let mut terminal =
-        ratatui::Terminal::new(ratatui::backend::TestBackend::new(160, 50)).unwrap();
+    let mut app =
+        ccmt::tui::app::App::new(doc, model, ccmt::tui::keymap::Keymap::default_keys(), tx);
+    let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(160, 50)).unwrap();
     terminal
-        .draw(|f| {
-            ccmt::tui::render::draw(f, &mut app, ccmt::tui::render::Theme { color: false })
-        })
+        .draw(|f| ccmt::tui::render::draw(f, &mut app, ccmt::tui::render::Theme { color: false }))
         .unwrap();
     let buffer = terminal.backend().buffer().clone();
     let mut screen = String::new();
@@ -197,24 +207,35 @@ const KEYMAPS: &[KeymapCase] = &[
 #[test]
 fn keymap_files_are_refused_with_the_problem_at_its_line_and_column() {
     for case in KEYMAPS {
-        let got = ccmt::tui::keymap::Keymap::with_user_file(case.file, "keys.toml")
-            .expect_err(case.file);
-        assert_eq!(got, format!("keys.toml:{}", case.message), "{:?}", case.file);
+        let got =
+            ccmt::tui::keymap::Keymap::with_user_file(case.file, "keys.toml").expect_err(case.file);
+        assert_eq!(
+            got,
+            format!("keys.toml:{}", case.message),
+            "{:?}",
+            case.file
+        );
     }
     // Rebinding a key that a default of the same pane holds is a clash; moving both is not.
-    let moved = "[tree]\nup = [\"k\", \"j\"]\ndown = [\"J\", \"down\"]\nnext_sibling = [\"alt-j\"]\n";
+    let moved =
+        "[tree]\nup = [\"k\", \"j\"]\ndown = [\"J\", \"down\"]\nnext_sibling = [\"alt-j\"]\n";
     assert!(ccmt::tui::keymap::Keymap::with_user_file(moved, "keys.toml").is_ok());
 }
 
 #[test]
 fn a_dumb_terminal_gets_the_headless_hint() {
     // `script` gives the explorer a real terminal; TERM=dumb says it cannot draw.
-    let script = std::process::Command::new("script").arg("--version").output();
+    let script = std::process::Command::new("script")
+        .arg("--version")
+        .output();
     if !script.is_ok_and(|o| o.status.success()) {
         crate::common::tool_missing("script (util-linux) is needed for this test");
         return;
     }
-    let line = format!("{} tui scenarios/drift-analytic.toml", env!("CARGO_BIN_EXE_ccmt"));
+    let line = format!(
+        "{} tui scenarios/drift-analytic.toml",
+        env!("CARGO_BIN_EXE_ccmt")
+    );
     let out = std::process::Command::new("script")
         .args(["-qec", &line, "/dev/null"])
         .env("TERM", "dumb")

@@ -171,8 +171,17 @@ fn interrupt_in(phase: &Phase, signal: &str) {
     let took = sent.elapsed();
     let mut stderr = String::new();
     std::io::Read::read_to_string(&mut child.stderr.take().unwrap(), &mut stderr).unwrap();
-    assert_eq!(status.code(), Some(130), "{} {signal}: {stderr}", phase.name);
-    assert!(took < BOUND, "{} {signal}: ended after {took:?}", phase.name);
+    assert_eq!(
+        status.code(),
+        Some(130),
+        "{} {signal}: {stderr}",
+        phase.name
+    );
+    assert!(
+        took < BOUND,
+        "{} {signal}: ended after {took:?}",
+        phase.name
+    );
     assert!(stderr.contains("interrupted"), "{}: {stderr}", phase.name);
     assert_eq!(
         std::fs::read_to_string(&output).unwrap(),
@@ -185,9 +194,17 @@ fn interrupt_in(phase: &Phase, signal: &str) {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .filter(|n| n.starts_with(".ccmt-"))
         .collect();
-    assert!(left.is_empty(), "{}: temporary files left: {left:?}", phase.name);
+    assert!(
+        left.is_empty(),
+        "{}: temporary files left: {left:?}",
+        phase.name
+    );
     let cached = crate::common::files_under(cache.path());
-    assert!(cached.is_empty(), "{}: cache entries: {cached:?}", phase.name);
+    assert!(
+        cached.is_empty(),
+        "{}: cache entries: {cached:?}",
+        phase.name
+    );
 }
 
 #[test]

@@ -24,7 +24,10 @@ const CASES: &[Case] = &[
     },
     Case {
         args: "run {S} --node-cap 18446744073709551615",
-        says: &["search tree of up to 18446744073709551615 nodes", "ulimit -v"],
+        says: &[
+            "search tree of up to 18446744073709551615 nodes",
+            "ulimit -v",
+        ],
     },
     Case {
         args: "--threads 100000000 run {S}",
@@ -40,7 +43,10 @@ const CASES: &[Case] = &[
     },
     Case {
         args: "run {S} --confirm 100000000000000",
-        says: &["--confirm 100000000000000 would take about", "at most 7.0 days"],
+        says: &[
+            "--confirm 100000000000000 would take about",
+            "at most 7.0 days",
+        ],
     },
     Case {
         args: "simulate {S} --runs 18446744073709551615",
@@ -81,7 +87,11 @@ fn counts_that_cannot_be_met_are_refused_with_the_estimate() {
         let err = super::stderr(&out);
         assert_eq!(out.status.code(), Some(2), "{}: {err}", case.args);
         for piece in case.says {
-            assert!(err.contains(piece), "{}: {err:?} lacks {piece:?}", case.args);
+            assert!(
+                err.contains(piece),
+                "{}: {err:?} lacks {piece:?}",
+                case.args
+            );
         }
     }
 }

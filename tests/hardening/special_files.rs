@@ -101,8 +101,14 @@ fn a_special_file_in_place_of_a_cache_entry_is_not_read() {
     let out = bounded_run(&["--cache-dir", cache_dir, "run", s, "--format", "csv"]);
     let err = stderr(&out);
     assert!(out.status.success(), "{err}");
-    assert!(err.contains("FIFO"), "the cache says why it was not used: {err}");
-    assert_eq!(out.stdout, first.stdout, "the rebuilt map gives the same report");
+    assert!(
+        err.contains("FIFO"),
+        "the cache says why it was not used: {err}"
+    );
+    assert_eq!(
+        out.stdout, first.stdout,
+        "the rebuilt map gives the same report"
+    );
 }
 
 #[test]
@@ -111,7 +117,15 @@ fn output_onto_a_device_is_written_into_it() {
     let expected = run(&["run", s, "--no-cache", "--format", "csv"]);
     assert!(expected.status.success());
     // /dev/stdout, here a pipe: the report arrives on it.
-    let out = run(&["run", s, "--no-cache", "--format", "csv", "-o", "/dev/stdout"]);
+    let out = run(&[
+        "run",
+        s,
+        "--no-cache",
+        "--format",
+        "csv",
+        "-o",
+        "/dev/stdout",
+    ]);
     assert!(out.status.success(), "{}", stderr(&out));
     assert_eq!(out.stdout, expected.stdout);
     // /dev/null stays the device it was.

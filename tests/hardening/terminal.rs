@@ -33,7 +33,16 @@ fn start(dir: &std::path::Path) -> (std::path::PathBuf, u32) {
     let status = Command::new("tmux")
         .arg("-S")
         .arg(&socket)
-        .args(["-f", "/dev/null", "new-session", "-d", "-x", "120", "-y", "40"])
+        .args([
+            "-f",
+            "/dev/null",
+            "new-session",
+            "-d",
+            "-x",
+            "120",
+            "-y",
+            "40",
+        ])
         .args(["env", "TERM=xterm-256color", "HOME=/nonexistent"])
         .args(["bash", "-c", &line])
         .status()
@@ -57,8 +66,11 @@ fn start(dir: &std::path::Path) -> (std::path::PathBuf, u32) {
 
 fn alive(pid: u32) -> bool {
     // A zombie has ended; only a live process has a state other than Z.
-    std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .is_ok_and(|s| s.rsplit(')').next().is_some_and(|r| !r.trim_start().starts_with('Z')))
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| {
+        s.rsplit(')')
+            .next()
+            .is_some_and(|r| !r.trim_start().starts_with('Z'))
+    })
 }
 
 /// CPU seconds (user + system) the process has used.
@@ -70,9 +82,9 @@ fn cpu_seconds(pid: u32) -> f64 {
         .unwrap_or("")
         .split_whitespace()
         .collect();
-    let ticks: f64 = fields
-        .get(11..13)
-        .map_or(0.0, |f| f.iter().filter_map(|t| t.parse::<f64>().ok()).sum());
+    let ticks: f64 = fields.get(11..13).map_or(0.0, |f| {
+        f.iter().filter_map(|t| t.parse::<f64>().ok()).sum()
+    });
     ticks / 100.0
 }
 

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::csr::{Csr, Reader};
-use crate::bounded::BoundedReadError;
 use super::{Map, MapIdentity, MapStats};
+use crate::bounded::BoundedReadError;
 use crate::space::RegionId;
 
 const MAGIC: &[u8; 8] = b"CCMTMAP\0";
@@ -213,7 +213,9 @@ fn decode(body: &[u8], identity: &MapIdentity) -> Option<Map> {
         // not account for all of them would turn into probabilities that do not sum to one.
         let whole = (0..n).all(|i| {
             let row = m.row(i);
-            let sum: u64 = (0..row.targets.len()).map(|k| u64::from(row.count(k))).sum();
+            let sum: u64 = (0..row.targets.len())
+                .map(|k| u64::from(row.count(k)))
+                .sum();
             sum == 0 || sum == u64::from(samples)
         });
         if !whole {
