@@ -58,7 +58,22 @@ enum Sink {
 
 impl AtomicFile {
     pub fn create(path: &Path) -> std::io::Result<Self> {
-        let path = match destination(path)? {
+        Self::create_as(path, true)
+    }
+
+    /// A file that always replaces what `path` names, whatever it is (a FIFO or a link
+    /// where a file of the program's own belongs, as in its cache, is replaced, never opened).
+    pub fn create_replacing(path: &Path) -> std::io::Result<Self> {
+        Self::create_as(path, false)
+    }
+
+    fn create_as(path: &Path, through_devices_and_links: bool) -> std::io::Result<Self> {
+        let destination = if through_devices_and_links {
+            destination(path)?
+        } else {
+            Destination::Replace(path.to_path_buf())
+        };
+        let path = match destination {
             Destination::Replace(path) => path,
             Destination::Direct => {
                 // Appending: a terminal or a pipe ignores it, and a shell's `>>` file behind
@@ -194,6 +209,13 @@ fn directory(path: &Path) -> &Path {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     }
+}
+
+/// Writes a whole file atomically, replacing whatever the path names.
+pub fn replace_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut file = AtomicFile::create_replacing(path)?;
+    file.write_all(bytes)?;
+    file.commit()
 }
 
 /// Writes a whole file atomically.

@@ -29,13 +29,13 @@ impl TopEvent {
             .iter()
             .zip(bounds)
             .map(|(v, &(lo, hi))| {
-                let inside: Vec<u32> = (0..v.cells)
-                    .filter(|&j| {
-                        let c = v.centre(j);
-                        c >= lo && c <= hi
-                    })
-                    .collect();
-                Some((*inside.first()?, *inside.last()?))
+                // The first and the last, without listing every partition in between (a
+                // variable may have 10^9 of them).
+                let inside = |j: &u32| {
+                    let c = v.centre(*j);
+                    c >= lo && c <= hi
+                };
+                Some(((0..v.cells).find(inside)?, (0..v.cells).rev().find(inside)?))
             })
             .collect()
     }

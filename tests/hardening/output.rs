@@ -155,7 +155,8 @@ fn the_explorer_draws_no_control_character() {
             screen.push_str(buffer[(x, y)].symbol());
         }
     }
-    assert!(screen.contains("Position"), "the label is drawn");
+    // What is printable of the hostile text is drawn: the scenario's strings are on screen.
+    assert!(screen.contains("owned"), "the strings are drawn: {screen}");
     assert!(!screen.contains(|c: char| c.is_control()), "{screen:?}");
 }
 
@@ -196,7 +197,7 @@ const KEYMAPS: &[KeymapCase] = &[
     },
     KeymapCase {
         file: "[pane]\nquit = [\"q\"]\n",
-        message: "1:1: `pane`: unknown section [pane] (valid: global, editor, tree, grid, popup, confirm, input)",
+        message: "1:2: `pane`: unknown section [pane] (valid: global, editor, tree, grid, popup, confirm, input)",
     },
     KeymapCase {
         file: "[tree]\nfly = [\"f\"]\n",

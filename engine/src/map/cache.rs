@@ -123,7 +123,7 @@ pub fn save(dir: &Path, identity: &MapIdentity, map: &Map) -> std::io::Result<Pa
     file.extend(&body);
     file.extend(Sha256::digest(&body));
     let target = path(dir, &key);
-    crate::fsutil::write_atomic(&target, &file)?;
+    crate::fsutil::replace_atomic(&target, &file)?;
     Ok(target)
 }
 
