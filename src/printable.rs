@@ -112,7 +112,6 @@ mod tests {
             w.write_all(c).unwrap();
         }
         w.flush().unwrap();
-        drop(w);
         String::from_utf8(out).unwrap()
     }
 

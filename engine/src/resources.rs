@@ -72,7 +72,9 @@ fn rlimit(resource: Resource) -> Option<u64> {
     };
     // SAFETY: getrlimit writes into the struct it is given and reads nothing else.
     let status = unsafe { libc::getrlimit(resource, &mut limit) };
-    (status == 0 && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
+    #[allow(clippy::unnecessary_cast)] // rlim_t is u64 on Linux, not on every Unix
+    let current = limit.rlim_cur as u64;
+    (status == 0 && limit.rlim_cur != libc::RLIM_INFINITY).then_some(current)
 }
 
 /// The memory limit of this process's control group (v2, else v1), when it has one.
