@@ -294,11 +294,13 @@ pub fn simulate_observed<O: RunObserver + Send>(
     let results: Vec<(Vec<Outcome>, O)> = (0..blocks)
         .into_par_iter()
         .map(|b| {
+            // After a cancel, the blocks not yet started are not even set up: with 10^9 runs
+            // there are millions of them.
+            if cancelled() {
+                return None;
+            }
             let mut out = Vec::new();
             let mut watch = observer();
-            if cancelled() {
-                return (out, watch);
-            }
             let mut classifier = Classifier::new(model);
             let first = b * BLOCK;
             let last = (first + BLOCK).min(request.runs);
@@ -318,8 +320,9 @@ pub fn simulate_observed<O: RunObserver + Send>(
             if let Some(progress) = control.progress {
                 progress(n);
             }
-            (out, watch)
+            Some((out, watch))
         })
+        .while_some()
         .collect();
     if cancelled() {
         return Err(SimulationError::Cancelled);
