@@ -57,8 +57,8 @@ fn node_lines<'a>(
         Span::styled(format!("Cell {}", view.vector_text), theme.title()),
         Span::raw(format!(
             "  · {} step{} to {event}",
-            n.depth,
-            if n.depth == 1 { "" } else { "s" }
+            tree.depth(node),
+            if tree.depth(node) == 1 { "" } else { "s" }
         )),
     ])];
     for r in &view.ranges {
@@ -140,6 +140,10 @@ fn node_lines<'a>(
         format!("Path probability {}", fmt_probability(n.path_probability)),
         theme.title(),
     ));
+    if let Some(a) = &app.analysis {
+        out.extend(super::figures::weight_lines(app, a, node, theme));
+        out.extend(super::figures::confirmation_lines(app, a, node, theme));
+    }
     out.push(Line::raw(""));
     out.push(Line::styled("The sequence", theme.title()));
     let path = tree.path(node);
