@@ -61,7 +61,13 @@ fn check_quit_reachable(map: &Keymap) -> Result<(), KeymapProblem> {
         });
     }
     // The panes fall back to the global keys: a pane's own binding of a key hides it.
-    for context in [Context::Editor, Context::Tree, Context::Grid] {
+    let panes = Context::ALL.into_iter().filter(|c| {
+        !matches!(
+            c,
+            Context::Global | Context::Popup | Context::Confirm | Context::Input
+        )
+    });
+    for context in panes {
         let hidden_by = |key: &Key| in_context(context).find(|&a| map.keys(a).contains(key));
         if let Some(action) = quit_keys
             .iter()

@@ -197,11 +197,11 @@ const KEYMAPS: &[KeymapCase] = &[
     },
     KeymapCase {
         file: "[pane]\nquit = [\"q\"]\n",
-        message: "1:2: `pane`: unknown section [pane] (valid: global, editor, tree, grid, popup, confirm, input)",
+        message: "1:2: `pane`: unknown section [pane] (valid: global, editor, tree, grid, teach, popup, confirm, input)",
     },
     KeymapCase {
         file: "[tree]\nfly = [\"f\"]\n",
-        message: "2:1: `tree.fly`: [tree] has no action `fly` (valid: up, down, top, bottom, page_up, page_down, expand, collapse, toggle, toggle_all, parent, next_sibling, prev_sibling, search, next_match, prev_match, sort)",
+        message: "2:1: `tree.fly`: [tree] has no action `fly` (valid: up, down, top, bottom, page_up, page_down, expand, collapse, toggle, toggle_all, parent, next_sibling, prev_sibling, search, next_match, prev_match, sort, confirm_visible)",
     },
 ];
 
