@@ -463,7 +463,7 @@ fn tree_sequences(tree: &ccmt_engine::bpa::Tree) -> BTreeSet<Vec<u64>> {
         .map(|n| {
             tree.path(n)
                 .iter()
-                .map(|&i| tree.nodes[i as usize].state)
+                .map(|&i| u64::from(tree.nodes[i as usize].state))
                 .collect()
         })
         .collect()
@@ -511,7 +511,7 @@ fn the_step_by_step_bpa_keeps_exactly_the_tree_of_the_search() {
                 .tree
                 .path(n)
                 .iter()
-                .map(|&i| a.tree.nodes[i as usize].state)
+                .map(|&i| u64::from(a.tree.nodes[i as usize].state))
                 .collect();
             by_sequence.insert(seq, a.tree.nodes[n as usize].path_probability);
         }
