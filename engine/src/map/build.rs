@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::endpoints::{ChunkKey, Endpoints, Landing};
+use super::footprint::{Footprint, FootprintSink};
 use super::quadrature::{CellScratch, Quadrature};
 use super::{BuildRow, Extent, Map, MapStats, RegionIndex};
 use crate::components::ConfigTransitions;
@@ -79,6 +80,20 @@ pub struct BuildControl<'a> {
     pub endpoints: Option<&'a Endpoints>,
 }
 
+/// Arrivals of a cell's sample points by region, sorted by region: what simulating it gives.
+pub type Arrivals = Vec<(RegionId, u32)>;
+
+/// What a build may take from elsewhere instead of simulating, and what it records beside the
+/// map (the incremental rebuild after an edit uses both; `map::incremental`).
+#[derive(Default, Clone, Copy)]
+pub struct BuildExtras<'a> {
+    /// The arrivals of a cell known to be what simulating it would give: such a cell is not
+    /// simulated. The map is the one a build without it gives, bit for bit.
+    pub reuse: Option<&'a (dyn Fn(Cell) -> Option<Arrivals> + Sync)>,
+    /// Collects the footprint of every cell simulated.
+    pub footprints: Option<&'a FootprintSink>,
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MapError {
     #[error("the map build was cancelled")]
@@ -135,6 +150,16 @@ impl Table {
 pub fn build_map(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    previous: Option<Map>,
+) -> Result<Map, MapError> {
+    build_map_with(req, control, &BuildExtras::default(), previous)
+}
+
+/// Builds (or extends) the map, reusing and recording what `extras` says.
+pub fn build_map_with(
+    req: &MapRequest<'_>,
+    control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     previous: Option<Map>,
 ) -> Result<Map, MapError> {
     let started = Instant::now();
@@ -227,13 +252,26 @@ pub fn build_map(
             if cancelled(control) {
                 return Err(MapError::Cancelled);
             }
+            let mut reused: Vec<Option<Arrivals>> = block
+                .iter()
+                .map(|&c| {
+                    extras
+                        .reuse
+                        .filter(|_| !already(&rows, &table, c))
+                        .and_then(|reuse| reuse(c))
+                })
+                .collect();
+            let reused_count = reused.iter().filter(|r| r.is_some()).count() as u64;
+            counters.known.fetch_sub(reused_count, Ordering::Relaxed);
             let fresh: Vec<Cell> = block
                 .iter()
-                .copied()
-                .filter(|&c| !already(&rows, &table, c))
+                .zip(&reused)
+                .filter(|&(&c, r)| r.is_none() && !already(&rows, &table, c))
+                .map(|(&c, _)| c)
                 .collect();
-            let mut results = simulate_block(req, control, &counters, &fresh, level)?.into_iter();
-            for &cell in block {
+            let mut results =
+                simulate_block(req, control, extras, &counters, &fresh, level)?.into_iter();
+            for (k, &cell) in block.iter().enumerate() {
                 let source = table.index(cell.region)?;
                 let config_rows = &mut rows.per_config[cell.config.0 as usize];
                 if config_rows.len() <= source as usize {
@@ -242,7 +280,10 @@ pub fn build_map(
                 let targets: BuildRow = match &config_rows[source as usize] {
                     Some(row) => row.clone(),
                     None => {
-                        let arrivals = results.next().expect("one result per fresh cell");
+                        let arrivals = match reused[k].take() {
+                            Some(arrivals) => arrivals,
+                            None => results.next().expect("one result per fresh cell"),
+                        };
                         let mut row = Vec::with_capacity(arrivals.len());
                         for (region, count) in arrivals {
                             match space.region_kind(region) {
@@ -355,6 +396,7 @@ struct Worker {
 fn simulate_block(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     counters: &Counters,
     cells: &[Cell],
     level: u32,
@@ -385,7 +427,8 @@ fn simulate_block(
                 }
                 let cell = cells[c];
                 let lanes = LANES.min(samples - first);
-                let arrivals = simulate_chunk(req, control, w, counters, cell, first, lanes)?;
+                let arrivals =
+                    simulate_chunk(req, control, extras, w, counters, cell, first, lanes)?;
                 counters
                     .samples
                     .fetch_add(u64::from(lanes), Ordering::Relaxed);
@@ -415,9 +458,11 @@ fn simulate_block(
     Ok(per_cell)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn simulate_chunk(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     w: &mut Worker,
     counters: &Counters,
     cell: Cell,
@@ -448,11 +493,25 @@ fn simulate_chunk(
     if let Some(landing) = stored {
         w.batch.state.copy_from_slice(&landing.state);
         w.batch.modes.copy_from_slice(&landing.modes);
+        if let Some(sink) = extras.footprints {
+            sink.record(cell, &Footprint::UNKNOWN);
+        }
     } else {
         let start = w.batch.clone();
         let clock = Instant::now();
-        let stepped = catch_unwind(AssertUnwindSafe(|| {
-            req.system.step_batch(req.dt, &mut w.batch, &w.components)
+        let stepped = catch_unwind(AssertUnwindSafe(|| match extras.footprints {
+            None => req.system.step_batch(req.dt, &mut w.batch, &w.components),
+            Some(sink) => {
+                let mut footprint = Footprint::default();
+                if !req
+                    .system
+                    .step_batch_traced(req.dt, &mut w.batch, &w.components, &mut footprint)
+                {
+                    req.system.step_batch(req.dt, &mut w.batch, &w.components);
+                    footprint = Footprint::UNKNOWN;
+                }
+                sink.record(cell, &footprint);
+            }
         }));
         counters
             .step_nanos

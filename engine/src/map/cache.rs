@@ -220,5 +220,6 @@ fn decode(body: &[u8], identity: &MapIdentity) -> Option<Map> {
         lookup,
         rows,
         stats,
+        trace: Default::default(),
     })
 }

@@ -8,14 +8,19 @@ pub mod build;
 pub mod cache;
 pub mod csr;
 pub mod endpoints;
+pub mod footprint;
+pub mod footprint_cache;
 pub mod identity;
+pub mod incremental;
 pub mod quadrature;
 pub mod sell;
 pub mod store;
 
 use std::collections::HashMap;
 
-pub use build::{BuildControl, MapError, MapProgress, MapRequest, build_map};
+pub use build::{
+    Arrivals, BuildControl, BuildExtras, MapError, MapProgress, MapRequest, build_map, build_map_with,
+};
 pub use csr::{Csr, Row};
 pub use identity::{IdentityChange, MapIdentity};
 pub use quadrature::Quadrature;
@@ -84,6 +89,8 @@ pub struct Map {
     /// not simulated under that configuration).
     pub(crate) rows: Vec<Csr>,
     pub stats: MapStats,
+    /// The footprints of the simulated cells, when the build recorded them.
+    pub(crate) trace: footprint::TraceSlot,
 }
 
 impl Map {
@@ -175,7 +182,35 @@ impl Map {
             lookup,
             rows,
             stats,
+            trace: Default::default(),
         })
+    }
+
+    /// The footprints of the simulated cells, when the build recorded them.
+    pub fn trace(&self) -> Option<&std::sync::Arc<footprint::MapTrace>> {
+        self.trace.0.as_ref()
+    }
+
+    /// The map with `trace` attached.
+    pub fn with_trace(mut self, trace: Option<std::sync::Arc<footprint::MapTrace>>) -> Self {
+        self.trace = footprint::TraceSlot(trace);
+        self
+    }
+
+    /// Whether two maps have the same cells, region table, rows and build counts (everything
+    /// but the timings and the thread count): the maps a full and an incremental build must
+    /// share bit for bit.
+    pub fn same_as(&self, other: &Map) -> bool {
+        let (a, b) = (&self.stats, &other.stats);
+        self.space == other.space
+            && self.samples_per_cell == other.samples_per_cell
+            && self.regions == other.regions
+            && self.rows == other.rows
+            && a.cells_mapped == b.cells_mapped
+            && a.transitions == b.transitions
+            && a.numerical_failures == b.numerical_failures
+            && a.sink_arrivals == b.sink_arrivals
+            && a.levels == b.levels
     }
 
     pub fn is_simulated(&self, region: RegionIndex, config: ConfigId) -> bool {

@@ -13,6 +13,7 @@ use std::sync::Arc;
 
 use serde::de::DeserializeOwned;
 
+use crate::map::footprint::{EditReach, Footprint};
 use crate::scenario::source::{KeyPath, Problem, humanize_serde_message};
 use crate::space::{Discrete, Variable};
 
@@ -68,7 +69,7 @@ impl SampleBatch {
 /// `dt` seconds under fixed component states (0-based, in scenario component order). It must be
 /// a pure function of its arguments: the Markov property rests on it. A state that leaves the
 /// variable bounds or becomes NaN is fine: the map sends it to a sink.
-pub trait System: Send + Sync {
+pub trait System: Send + Sync + std::any::Any {
     /// The kind name scenarios use (`drift`, `agv`, `tank`).
     fn kind(&self) -> &'static str;
 
@@ -104,6 +105,26 @@ pub trait System: Send + Sync {
                 batch.set_mode(k, i, value);
             }
         }
+    }
+
+    /// Advances a batch as `step_batch` does (to the same bits) while recording in `footprint`
+    /// what the step's outcome depended on (see `map::footprint`). Returns false, having done
+    /// nothing, when the system does not trace its steps; then every edit of its parameters
+    /// re-simulates every cell.
+    fn step_batch_traced(
+        &self,
+        _dt: f64,
+        _batch: &mut SampleBatch,
+        _components: &[u32],
+        _footprint: &mut Footprint,
+    ) -> bool {
+        false
+    }
+
+    /// Which cells an edit from `before` (the system a map was built with) to `self` can
+    /// change, judged from their footprints, conservatively; `None`: every cell.
+    fn edit_reach(&self, _before: &dyn System) -> Option<EditReach> {
+        None
     }
 
     /// Everything that determines the system's steps, resolved (parameters read from files

@@ -253,10 +253,16 @@ impl Controller {
 /// up for a faulty brake.
 #[inline]
 pub fn longitudinal_forces(vehicle: &Vehicle, accel: f64, u: f64, delivery: f64) -> (f64, f64) {
-    let force = vehicle.mass() * accel + vehicle.resistance(u);
+    let force = commanded_force(vehicle, accel, u);
     if force >= 0.0 {
         (force.min(vehicle.traction_limit(u)), 0.0)
     } else {
         (0.0, -force * delivery)
     }
+}
+
+/// The force the feed-forward asks for: traction when `>= 0`, a brake force otherwise.
+#[inline]
+pub fn commanded_force(vehicle: &Vehicle, accel: f64, u: f64) -> f64 {
+    vehicle.mass() * accel + vehicle.resistance(u)
 }

@@ -6,6 +6,7 @@
 //! built-in 2009 Lincoln MKS when left out). One chain step is a whole number of RK4 steps.
 
 pub mod controller;
+pub mod footprint;
 pub mod lqr;
 pub mod params;
 pub mod rk4;
@@ -21,7 +22,8 @@ use self::params::{GRAVITY, VehicleParams};
 use self::rk4::{Substeps, rk4_step};
 use self::threshold::{Brake, GapText, SpeedRange, Threshold};
 use self::vehicle::{Input, R, State, U, V, Vehicle};
-use super::{System, SystemContext, parse_params};
+use super::{SampleBatch, System, SystemContext, parse_params};
+use crate::map::footprint::{EditReach, Footprint};
 use crate::format::fmt_time;
 use crate::scenario::de::Real;
 use crate::scenario::source::{KeyPath, Problem};
@@ -208,10 +210,24 @@ impl Agv {
     /// about `self.step` (exactly `duration / n`) with the brake delivering `delivery`.
     #[inline]
     pub fn advance(&self, x: &mut State, duration: f64, delivery: f64) {
+        self.advance_observed(x, duration, delivery, &footprint::Unobserved);
+    }
+
+    /// `advance`, showing `observer` every decision the controller takes on the way (the
+    /// same arithmetic: observing changes no bit of the result).
+    #[inline]
+    pub(crate) fn advance_observed<O: footprint::Observer>(
+        &self,
+        x: &mut State,
+        duration: f64,
+        delivery: f64,
+        observer: &O,
+    ) {
         let count = (duration / self.step).round().max(1.0);
         let h = duration / count;
         let f = |_t: f64, s: &State| {
             let d = self.controller.decide(&self.vehicle, s, delivery);
+            observer.saw(self, s, &d);
             self.vehicle.derivative(s, &d.input)
         };
         for i in 0..count as u32 {
@@ -503,6 +519,22 @@ impl System for Agv {
 
     fn steps_per_sample(&self, dt: f64) -> Option<u64> {
         Some((dt / self.step).round().max(1.0) as u64)
+    }
+
+    fn step_batch_traced(
+        &self,
+        dt: f64,
+        batch: &mut SampleBatch,
+        components: &[u32],
+        footprint: &mut Footprint,
+    ) -> bool {
+        footprint::step_batch_traced(self, dt, batch, components, footprint);
+        true
+    }
+
+    fn edit_reach(&self, before: &dyn System) -> Option<EditReach> {
+        let before: &dyn std::any::Any = before;
+        footprint::edit_reach(before.downcast_ref::<Agv>()?, self)
     }
 
     fn step(&self, dt: f64, state: &mut [f64], _modes: &mut [u32], components: &[u32]) {
