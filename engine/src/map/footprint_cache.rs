@@ -79,7 +79,7 @@ pub fn load(
     let file = path(dir, &key);
     let bad = |why: &'static str| TraceMiss::Unusable(file.clone(), why);
     // Only a regular file no larger than the map's footprints can take is read.
-    let limit = 64 + key.len() as u64 + map.stats.cells_mapped * CELL_BYTES as u64;
+    let limit = 128 + key.len() as u64 + map.stats.cells_mapped * CELL_BYTES as u64;
     match std::fs::metadata(&file) {
         Ok(m) if !m.is_file() => return Err(bad("not a regular file")),
         Ok(m) if m.len() > limit => return Err(bad("larger than its map's footprints")),
