@@ -224,8 +224,37 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 16, ..ProptestConfig::default() })]
+
+    /// The time gap's reach is the subtlest (saturation intervals): edits of it alone, from
+    /// several designs.
+    #[test]
+    fn a_time_gap_edit_rebuilds_to_the_full_map(
+        base in car_base(),
+        from in 0.8f64..2.5,
+        to in 0.8f64..2.5,
+        speed_limit in 10.0f64..19.0,
+        lateral in any::<bool>(),
+    ) {
+        let mut design = base.clone();
+        design.push(("time_gap", format!("{from:.3}")));
+        design.push(("speed_limit", format!("{speed_limit:.2}")));
+        let mut edited = design.clone();
+        edited.push(("time_gap", format!("{to:.3}")));
+        let make = |set: &[(&str, String)]| {
+            let parsed = scenario::parse("edit.toml", &car_text(set, lateral, "full"), Path::new("."))
+                .expect("parses");
+            Model::from_parsed(&parsed)
+        };
+        let (before, after) = (make(&design), make(&edited));
+        prop_assume!(before.is_ok() && after.is_ok());
+        check_edit(&before.unwrap(), &after.unwrap());
+    }
+}
+
 #[test]
-fn a_time_gap_edit_resimulates_only_cells_that_followed() {
+fn a_time_gap_edit_resimulates_only_cells_that_followed_unsaturated() {
     let before = model(&car_text(&[], false, "full"));
     let after = model(&car_text(&[("time_gap", "2.0".into())], false, "full"));
     let counts = check_edit(&before, &after);
@@ -241,7 +270,9 @@ fn a_time_gap_edit_resimulates_only_cells_that_followed() {
             ccmt_engine::system::agv::controller::Mode::Following,
         ) != 0)
         .count() as u64;
-    assert_eq!(counts.simulated, followed);
+    // Where the following law was saturated (holding the speed, at the largest acceleration
+    // or at the comfort deceleration) at both time gaps, the cell is lent too.
+    assert!(counts.simulated < followed, "{counts:?} of {followed}");
 }
 
 #[test]

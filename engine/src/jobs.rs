@@ -9,7 +9,8 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::bpa::{self, BpaParams, Tree};
-use crate::map::{BuildControl, Map, MapError, MapIdentity, MapOrigin, MapProgress, load_or_build};
+use crate::map::incremental::{self, Before};
+use crate::map::{BuildControl, Map, MapError, MapIdentity, MapOrigin, MapProgress};
 use crate::markov::{Chain, ChainError, ForwardStep};
 use crate::model::Model;
 use crate::weight::{self, WeightError, Weights};
@@ -83,8 +84,14 @@ pub struct JobControl {
     started: Instant,
 }
 
+impl Default for JobControl {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl JobControl {
-    fn new() -> Self {
+    pub fn new() -> Self {
         Self {
             cancel: Arc::new(AtomicBool::new(false)),
             progress: Arc::new(Mutex::new(Progress {
@@ -177,12 +184,14 @@ impl Job {
 }
 
 /// The model's map, from the cache when it holds a sound one for `identity` (the model's,
-/// computed by the caller), else built (extending `previous` when given), reporting into
-/// `control`, and saved there.
+/// computed by the caller), else built, reporting into `control`, and saved there with its
+/// footprints. `before`, the map on screen and the identity it was built for, lends every
+/// row the edit since provably leaves alone (`map::incremental`): after an edit of a
+/// threshold, say, only the cells near it are simulated again.
 pub fn load_or_build_map(
     model: &Model,
     identity: &MapIdentity,
-    previous: Option<Map>,
+    before: Option<(Arc<Map>, MapIdentity)>,
     control: &JobControl,
     cache: Option<&std::path::Path>,
 ) -> Result<Map, MapError> {
@@ -201,11 +210,12 @@ pub fn load_or_build_map(
         endpoints: None,
     };
     // A map that cannot be cached is still a map; the next open builds it again.
-    let (map, origin) = load_or_build(
+    let (map, origin, _) = incremental::load_or_rebuild(
         &model.map_request(),
         identity,
+        &model.system,
         cache,
-        previous,
+        before.as_ref().map(|(map, identity)| Before { map, identity }),
         &build,
         &mut |_| {},
     )?;

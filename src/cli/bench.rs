@@ -103,6 +103,11 @@ pub enum BenchCommand {
         scenario: PathBuf,
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Time the map and tree after this edit instead (e.g. `system.time_gap=1.5`): a full
+        /// rebuild against the incremental one, which re-simulates only the cells the edit
+        /// can change.
+        #[arg(long, value_name = "KEY=VALUE")]
+        after_edit: Option<String>,
         #[arg(long)]
         json: bool,
     },
@@ -341,6 +346,13 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
         BenchCommand::Map {
             scenario,
             repeats,
+            after_edit: Some(edit),
+            json: as_json,
+        } => report(super::bench_edit::run(&scenario, &edit, repeats)?, as_json),
+        BenchCommand::Map {
+            scenario,
+            repeats,
+            after_edit: None,
             json: as_json,
         } => {
             let model = ccmt_engine::model::load(&scenario)?;

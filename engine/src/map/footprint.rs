@@ -16,7 +16,7 @@ use crate::space::Cell;
 use crate::system::System;
 
 /// Guard-value ranges a footprint holds.
-pub const SPANS: usize = 2;
+pub const SPANS: usize = 3;
 
 /// The closed range of the values a guard saw; empty until the first value.
 #[derive(Debug, Clone, Copy, PartialEq)]

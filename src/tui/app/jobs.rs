@@ -78,11 +78,9 @@ impl App {
         self.cancel_jobs(None);
         let model = Arc::clone(&self.model);
         let identity = self.model_identity.clone();
-        let previous = if resume {
-            self.map.as_deref().cloned()
-        } else {
-            None
-        };
+        // The map on screen lends the rows the edit leaves alone (all of them when only the
+        // reachable configurations grew).
+        let before = self.map.clone().zip(self.map_identity.clone());
         if resume {
             self.counters.map_resumes += 1;
         } else {
@@ -92,7 +90,7 @@ impl App {
         let cache = self.cache.clone();
         let job = Job::spawn(JobKind::Map, move |id, control| {
             let result =
-                jobs::load_or_build_map(&model, &identity, previous, control, cache.as_deref());
+                jobs::load_or_build_map(&model, &identity, before, control, cache.as_deref());
             let _ = tx.send(AppEvent::MapDone {
                 job: id,
                 identity,

@@ -11,7 +11,13 @@
 //!   `c / u` lies below both gaps or above both (with a relative margin of 1e-9 that covers
 //!   the rounding of `g·u` and of `c / u`);
 //! * the sensor range: `c <= range` likewise, on `(min, max]`;
-//! * the following law (`time_gap`, gap gain, standstill gap): only in vehicle following;
+//! * the following law's gap gain and standstill gap: only in vehicle following; its
+//!   `time_gap` `h` only at a following evaluation where the law is not saturated (the gap
+//!   law `(−u + λ(c − s0 − h u)) / h` above the speed law or the largest acceleration, or
+//!   below the comfort deceleration, at the old `h` and at the new one: the gap law is
+//!   monotone in `h`, so each evaluation has an interval of `h` around the old one on which
+//!   the asked acceleration does not change, and the cell keeps the intersection of them,
+//!   shrunk by margins far above the rounding of the law);
 //!   the speed law (speed limit, speed gain, largest acceleration, comfort deceleration): only
 //!   in lane tracking and following; a braking deceleration: only in its braking mode;
 //! * a brake state's delivered fraction: only where that state holds and a brake force was
@@ -48,6 +54,11 @@ pub const IRREGULAR: u64 = 1 << 6;
 pub const CLEARANCE: usize = 0;
 /// Span of `c / u` over evaluations with `u > 0`, s.
 pub const CLEARANCE_PER_SPEED: usize = 1;
+
+/// Time gaps `h` of the following law at which every following evaluation stays saturated
+/// as it was, kept inverted (`lo` the largest such `h`, `hi` the least) so that joining two
+/// footprints intersects the intervals; an empty span allows every `h`.
+pub const SATURATED_TIME_GAPS: usize = 2;
 
 /// Relative margin of the time-gap comparison.
 const GAP_MARGIN: f64 = 1e-9;
@@ -98,8 +109,67 @@ impl Observer for Recorder {
         if !(x[Y] == 0.0 && x[PSI] == 0.0 && x[V] == 0.0 && x[R] == 0.0) {
             f.marks |= STEERING;
         }
+        if d.mode == Mode::Following {
+            let (a, b) = saturated_time_gaps(&agv.controller.params, u, c);
+            f.spans[SATURATED_TIME_GAPS].join(&Span { lo: b, hi: a });
+        }
         self.0.set(f);
     }
+}
+
+/// No time gap: the interval `saturated_time_gaps` gives when the law is not saturated.
+const NO_GAPS: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
+
+/// The interval of time gaps `h` around the design's on which the following law, evaluated
+/// at speed `u` and clearance `c`, gives the acceleration it gives now: where the gap law
+/// `g(h) = k / h − λu` (`k = −u + λ(c − s0)`) stays at or above `min(speed law, largest
+/// acceleration)`, or at or below minus the comfort deceleration, as it is now. The bounds
+/// are met with an absolute margin of 1e-9 times the size of the terms (the rounding of `g`
+/// is about 1e-16 of it) and shrunk by a relative 1e-9; `NO_GAPS` when the law is not
+/// saturated or the margins cannot be met.
+fn saturated_time_gaps(p: &ControllerParams, u: f64, c: f64) -> (f64, f64) {
+    let t = &p.tuning;
+    let (lambda, s0, h0) = (t.follow_gap_gain, t.standstill_gap, p.time_gap);
+    if !(u.is_finite() && c.is_finite()) {
+        return NO_GAPS;
+    }
+    let hold = t.speed_gain * (p.speed_limit - u);
+    let top = hold.min(t.accel_max);
+    let bottom = -t.comfort_decel;
+    // As `Controller::accel` computes it.
+    let g0 = (-u + lambda * (c - s0 - h0 * u)) / h0;
+    let k = -u + lambda * (c - s0);
+    let scale = u.abs() + lambda * (c.abs() + s0) + top.abs() + bottom.abs() + 1.0;
+    if k.abs() < 1e-6 * scale {
+        return NO_GAPS;
+    }
+    let pad = 1e-9 * scale;
+    // h > 0 with k / h >= m, or with k / h <= m.
+    let at_least = |m: f64| -> (f64, f64) {
+        match (k > 0.0, m > 0.0) {
+            (true, false) => (0.0, f64::INFINITY),
+            (true, true) => (0.0, k / m),
+            (false, false) if m < 0.0 => (k / m, f64::INFINITY),
+            (false, _) => NO_GAPS,
+        }
+    };
+    let at_most = |m: f64| -> (f64, f64) {
+        match (k > 0.0, m > 0.0) {
+            (true, true) => (k / m, f64::INFINITY),
+            (true, false) => NO_GAPS,
+            (false, false) if m < 0.0 => (0.0, k / m),
+            (false, _) => (0.0, f64::INFINITY),
+        }
+    };
+    let (a, b) = if g0 >= top {
+        at_least(top + pad + lambda * u)
+    } else if g0 <= bottom {
+        at_most(bottom - pad + lambda * u)
+    } else {
+        return NO_GAPS;
+    };
+    let (a, b) = (a * (1.0 + GAP_MARGIN), b * (1.0 - GAP_MARGIN));
+    if a < h0 && h0 < b { (a, b) } else { NO_GAPS }
 }
 
 /// `System::step` point by point over a batch, recording the footprint of all its points.
@@ -141,6 +211,8 @@ pub fn edit_reach(before: &Agv, after: &Agv) -> Option<EditReach> {
         return None;
     }
     let modes = mode_marks(p, q);
+    // A changed time gap reaches the following evaluations it moves out of saturation.
+    let time_gap = (p.time_gap != q.time_gap).then_some(q.time_gap);
     let steering = p.tuning.lqr != q.tuning.lqr;
     let thresholds = [
         (p.light_brake, q.light_brake),
@@ -158,6 +230,15 @@ pub fn edit_reach(before: &Agv, after: &Agv) -> Option<EditReach> {
     Some(Box::new(move |f: &Footprint, components: &[u32]| {
         if f.marks & modes != 0 || (steering && f.marks & STEERING != 0) {
             return true;
+        }
+        if let Some(h) = time_gap
+            && f.marks & mode_mark(Mode::Following) != 0
+        {
+            // Inverted: `hi` is the least time gap allowed, `lo` the largest.
+            let allowed = f.spans[SATURATED_TIME_GAPS];
+            if f.marks & IRREGULAR != 0 || !(allowed.hi < h && h < allowed.lo) {
+                return true;
+            }
         }
         if let Some(m) = brake
             && f.marks & BRAKING != 0
@@ -187,8 +268,7 @@ fn mode_marks(p: &ControllerParams, q: &ControllerParams) -> u64 {
     {
         marks |= mode_mark(Mode::LaneTracking) | mode_mark(Mode::Following);
     }
-    if p.time_gap != q.time_gap
-        || s.follow_gap_gain != t.follow_gap_gain
+    if s.follow_gap_gain != t.follow_gap_gain
         || s.standstill_gap != t.standstill_gap
     {
         marks |= mode_mark(Mode::Following);
