@@ -151,15 +151,17 @@ fn check_edit(before: &Model, after: &Model) -> RebuildCounts {
         "the footprints differ from a full rebuild's"
     );
     assert_eq!(counts.simulated + counts.reused, all.simulated);
-    assert_eq!(rebuilt.stats.samples, counts.simulated * u64::from(rebuilt.samples_per_cell()));
+    assert_eq!(
+        rebuilt.stats.samples,
+        counts.simulated * u64::from(rebuilt.samples_per_cell())
+    );
     counts
 }
 
 /// One edit of the car: a parameter and a value, with thresholds near those of the base.
 fn car_edit() -> impl Strategy<Value = (&'static str, String)> {
-    let real = |key: &'static str, lo: f64, hi: f64| {
-        (lo..hi).prop_map(move |v| (key, format!("{v:.3}")))
-    };
+    let real =
+        |key: &'static str, lo: f64, hi: f64| (lo..hi).prop_map(move |v| (key, format!("{v:.3}")));
     prop_oneof![
         real("time_gap", 0.6, 3.0),
         real("speed_limit", 8.0, 19.0),
@@ -266,9 +268,13 @@ fn a_time_gap_edit_resimulates_only_cells_that_followed_unsaturated() {
         .unwrap()
         .cells
         .values()
-        .filter(|f| f.marks & ccmt_engine::system::agv::footprint::mode_mark(
-            ccmt_engine::system::agv::controller::Mode::Following,
-        ) != 0)
+        .filter(|f| {
+            f.marks
+                & ccmt_engine::system::agv::footprint::mode_mark(
+                    ccmt_engine::system::agv::controller::Mode::Following,
+                )
+                != 0
+        })
         .count() as u64;
     // Where the following law was saturated (holding the speed, at the largest acceleration
     // or at the comfort deceleration) at both time gaps, the cell is lent too.
@@ -293,14 +299,21 @@ fn threshold_edits_resimulate_only_cells_near_the_threshold() {
         edited.push((edit.0, edit.1.clone()));
         let after = model(&car_text(&edited, false, "full"));
         let counts = check_edit(&before, &after);
-        assert!(counts.reused > 0 && counts.simulated > 0, "{edit:?}: {counts:?}");
+        assert!(
+            counts.reused > 0 && counts.simulated > 0,
+            "{edit:?}: {counts:?}"
+        );
     }
 }
 
 #[test]
 fn an_lqr_edit_on_the_lane_centre_resimulates_nothing() {
     let before = model(&car_text(&[], false, "full"));
-    let after = model(&car_text(&[("tuning.lqr_yaw", "0.2".into())], false, "full"));
+    let after = model(&car_text(
+        &[("tuning.lqr_yaw", "0.2".into())],
+        false,
+        "full",
+    ));
     let counts = check_edit(&before, &after);
     assert_eq!(counts.simulated, 0, "{counts:?}");
 }
@@ -315,7 +328,10 @@ fn a_delivery_edit_resimulates_only_its_brake_state() {
     ));
     let counts = check_edit(&before, &after);
     let cells_per_config = counts.simulated + counts.reused;
-    assert!(counts.simulated > 0 && counts.simulated <= cells_per_config / 3, "{counts:?}");
+    assert!(
+        counts.simulated > 0 && counts.simulated <= cells_per_config / 3,
+        "{counts:?}"
+    );
 }
 
 #[test]
@@ -349,7 +365,11 @@ fn edits_outside_the_system_lend_every_row() {
 fn tank_and_drift_edits_rebuild_everything_and_agree() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for (file, from, to) in [
-        ("drift-analytic.toml", "velocity = { x = 0.5 }", "velocity = { x = 0.6 }"),
+        (
+            "drift-analytic.toml",
+            "velocity = { x = 0.5 }",
+            "velocity = { x = 0.6 }",
+        ),
         ("holdup-tank.toml", "flow = 0.6 ", "flow = 0.7 "),
     ] {
         let text = std::fs::read_to_string(root.join(file)).unwrap();
@@ -374,15 +394,30 @@ fn a_shipped_scenario_edit_matches_the_full_rebuild() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios");
     for (file, from, to) in [
         ("paper-baseline.toml", "time_gap = 1.3", "time_gap = 1.8"),
-        ("paper-baseline.toml", "light_brake_clearance = 20.0", "light_brake_clearance = 24.0"),
-        ("paper-baseline-timegap.toml", "time_gap = 1.3", "time_gap = 1.6"),
+        (
+            "paper-baseline.toml",
+            "light_brake_clearance = 20.0",
+            "light_brake_clearance = 24.0",
+        ),
+        (
+            "paper-baseline-timegap.toml",
+            "time_gap = 1.3",
+            "time_gap = 1.6",
+        ),
     ] {
         let text = std::fs::read_to_string(root.join(file)).unwrap();
-        let text = replace_once(&text, "points = { u = 16, x = 16 }", "points = { u = 4, x = 4 }");
+        let text = replace_once(
+            &text,
+            "points = { u = 16, x = 16 }",
+            "points = { u = 4, x = 4 }",
+        );
         let before = model(&text);
         let after = model(&replace_once(&text, from, to));
         let counts = check_edit(&before, &after);
-        assert!(counts.reused > 0 && counts.simulated > 0, "{file} {to}: {counts:?}");
+        assert!(
+            counts.reused > 0 && counts.simulated > 0,
+            "{file} {to}: {counts:?}"
+        );
     }
 }
 

@@ -135,8 +135,14 @@ fn check_current(app: &App) -> (u64, u64) {
     assert!(app.map_is_current() && app.analysis_is_current());
     let map = app.map.as_ref().unwrap();
     let full = build_map(&app.model.map_request(), &BuildControl::default(), None).unwrap();
-    assert!(map.same_as(&full), "the explorer's map differs from a full rebuild");
-    assert!(map.trace().is_some(), "the explorer's maps carry footprints");
+    assert!(
+        map.same_as(&full),
+        "the explorer's map differs from a full rebuild"
+    );
+    assert!(
+        map.trace().is_some(),
+        "the explorer's maps carry footprints"
+    );
     (map.stats.samples, full.stats.samples)
 }
 
@@ -158,7 +164,11 @@ fn a_time_gap_edit_rebuilds_only_the_cells_it_reaches() {
     drop(app);
     let (mut app, rx) = open(&text, cache.path());
     settle(&mut app, &rx);
-    assert_eq!(app.map.as_ref().unwrap().stats.samples, simulated, "from the cache");
+    assert_eq!(
+        app.map.as_ref().unwrap().stats.samples,
+        simulated,
+        "from the cache"
+    );
     assert!(app.map.as_ref().unwrap().trace().is_some());
     edit(&mut app, &rx, "light_brake_clearance", "25.0");
     let (simulated, all) = check_current(&app);

@@ -215,7 +215,9 @@ pub fn load_or_build_map(
         identity,
         &model.system,
         cache,
-        before.as_ref().map(|(map, identity)| Before { map, identity }),
+        before
+            .as_ref()
+            .map(|(map, identity)| Before { map, identity }),
         &build,
         &mut |_| {},
     )?;

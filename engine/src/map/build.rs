@@ -503,10 +503,12 @@ fn simulate_chunk(
             None => req.system.step_batch(req.dt, &mut w.batch, &w.components),
             Some(sink) => {
                 let mut footprint = Footprint::default();
-                if !req
-                    .system
-                    .step_batch_traced(req.dt, &mut w.batch, &w.components, &mut footprint)
-                {
+                if !req.system.step_batch_traced(
+                    req.dt,
+                    &mut w.batch,
+                    &w.components,
+                    &mut footprint,
+                ) {
                     req.system.step_batch(req.dt, &mut w.batch, &w.components);
                     footprint = Footprint::UNKNOWN;
                 }

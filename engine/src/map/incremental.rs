@@ -124,10 +124,7 @@ impl<'a> Lender<'a> {
     fn footprint(&self, cell: Cell) -> Option<super::footprint::Footprint> {
         match &self.trace {
             Some((trace, _)) => trace.cells.get(&cell).copied(),
-            None => self
-                .map
-                .trace()
-                .and_then(|t| t.cells.get(&cell).copied()),
+            None => self.map.trace().and_then(|t| t.cells.get(&cell).copied()),
         }
     }
 
@@ -180,7 +177,11 @@ pub fn load_or_rebuild(
                             cells,
                         })
                     });
-                return Ok((map.with_trace(trace), MapOrigin::Cache, RebuildCounts::default()));
+                return Ok((
+                    map.with_trace(trace),
+                    MapOrigin::Cache,
+                    RebuildCounts::default(),
+                ));
             }
             Err(CacheMiss::Absent) => {}
             Err(miss) => note(CacheNote::NotUsed(miss)),

@@ -19,7 +19,8 @@ pub mod store;
 use std::collections::HashMap;
 
 pub use build::{
-    Arrivals, BuildControl, BuildExtras, MapError, MapProgress, MapRequest, build_map, build_map_with,
+    Arrivals, BuildControl, BuildExtras, MapError, MapProgress, MapRequest, build_map,
+    build_map_with,
 };
 pub use csr::{Csr, Row};
 pub use identity::{IdentityChange, MapIdentity};

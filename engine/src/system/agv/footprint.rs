@@ -31,10 +31,10 @@
 
 use std::cell::Cell as Slot;
 
+use super::Agv;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
-use super::Agv;
 use crate::map::footprint::{EditReach, Footprint, Span};
 use crate::system::SampleBatch;
 
@@ -268,9 +268,7 @@ fn mode_marks(p: &ControllerParams, q: &ControllerParams) -> u64 {
     {
         marks |= mode_mark(Mode::LaneTracking) | mode_mark(Mode::Following);
     }
-    if s.follow_gap_gain != t.follow_gap_gain
-        || s.standstill_gap != t.standstill_gap
-    {
+    if s.follow_gap_gain != t.follow_gap_gain || s.standstill_gap != t.standstill_gap {
         marks |= mode_mark(Mode::Following);
     }
     if p.light_brake_decel != q.light_brake_decel {

@@ -23,8 +23,8 @@ use self::rk4::{Substeps, rk4_step};
 use self::threshold::{Brake, GapText, SpeedRange, Threshold};
 use self::vehicle::{Input, R, State, U, V, Vehicle};
 use super::{SampleBatch, System, SystemContext, parse_params};
-use crate::map::footprint::{EditReach, Footprint};
 use crate::format::fmt_time;
+use crate::map::footprint::{EditReach, Footprint};
 use crate::scenario::de::Real;
 use crate::scenario::source::{KeyPath, Problem};
 
