@@ -32,7 +32,7 @@ impl Span {
     };
 
     pub fn is_empty(&self) -> bool {
-        !(self.lo <= self.hi)
+        self.lo.is_nan() || self.hi.is_nan() || self.lo > self.hi
     }
 
     /// Widens the range to `value` (NaN is ignored; −0 is read as +0, so that the range does

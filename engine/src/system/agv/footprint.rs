@@ -103,7 +103,8 @@ impl Observer for Recorder {
             }
         }
         // The same test `longitudinal_forces` makes before it applies the delivered fraction.
-        if !(commanded_force(&agv.vehicle, d.accel, u) >= 0.0) {
+        let force = commanded_force(&agv.vehicle, d.accel, u);
+        if force.is_nan() || force < 0.0 {
             f.marks |= BRAKING;
         }
         if !(x[Y] == 0.0 && x[PSI] == 0.0 && x[V] == 0.0 && x[R] == 0.0) {
