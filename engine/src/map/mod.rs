@@ -12,8 +12,11 @@ pub mod footprint;
 pub mod footprint_cache;
 pub mod identity;
 pub mod incremental;
+pub mod merge;
 pub mod quadrature;
 pub mod sell;
+pub mod shard;
+pub mod shard_file;
 pub mod store;
 
 use std::collections::HashMap;

@@ -7,6 +7,7 @@
 
 pub mod controller;
 pub mod footprint;
+pub mod lanes;
 pub mod lqr;
 pub mod params;
 pub mod rk4;
@@ -519,6 +520,15 @@ impl System for Agv {
 
     fn steps_per_sample(&self, dt: f64) -> Option<u64> {
         Some((dt / self.step).round().max(1.0) as u64)
+    }
+
+    /// The points `lanes::LANES` at a time (`lanes.rs`), the same end states as `step`.
+    fn step_batch(&self, dt: f64, batch: &mut super::SampleBatch, components: &[u32]) {
+        if super::batched_steps_enabled() {
+            self.step_batch_lanes(dt, batch, components);
+        } else {
+            super::step_each(self, dt, batch, components);
+        }
     }
 
     fn step_batch_traced(
