@@ -107,6 +107,11 @@ pub enum BenchCommand {
         scenario: PathBuf,
         #[arg(long, default_value_t = 5)]
         repeats: usize,
+        /// Time the map and tree after this edit instead (e.g. `system.time_gap=1.5`): a full
+        /// rebuild against the incremental one, which re-simulates only the cells the edit
+        /// can change.
+        #[arg(long, value_name = "KEY=VALUE", conflicts_with_all = ["scalar", "compare_scalar"])]
+        after_edit: Option<String>,
         /// Step the sample points one by one (the scalar path) instead of in lanes.
         #[arg(long, conflicts_with = "compare_scalar")]
         scalar: bool,
@@ -363,6 +368,15 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
         BenchCommand::Map {
             scenario,
             repeats,
+            after_edit: Some(edit),
+            scalar: _,
+            compare_scalar: _,
+            json: as_json,
+        } => report(super::bench_edit::run(&scenario, &edit, repeats)?, as_json),
+        BenchCommand::Map {
+            scenario,
+            repeats,
+            after_edit: None,
             scalar,
             compare_scalar,
             json: as_json,

@@ -253,5 +253,6 @@ fn decode(body: &[u8], identity: &MapIdentity) -> Option<Map> {
         lookup,
         rows,
         stats,
+        trace: Default::default(),
     })
 }

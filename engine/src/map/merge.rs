@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use super::build::BuildExtras;
 use super::build::traverse;
 use super::shard::{Shard, owned_cells};
 use super::shard_file::{self, EXTENSION, ShardFile, ShardFileError};
@@ -224,7 +225,13 @@ pub fn merge(
             .map(|r| r.to_vec())
             .ok_or_else(|| MapError::MissingRow(space.vector(cell).to_string()))
     };
-    let mut map = traverse(request, control, None, Some(&lookup))?;
+    let mut map = traverse(
+        request,
+        control,
+        &BuildExtras::default(),
+        None,
+        Some(&lookup),
+    )?;
     // The figures of a single build: every mapped cell's points simulated once. The times are
     // the split's: the slowest shard plus the merge (all shards running at once), and the
     // threads and step time of all shards together.
