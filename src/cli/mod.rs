@@ -5,8 +5,10 @@
 
 mod args;
 mod bench;
+mod bench_edit;
 mod export;
 mod forward;
+pub mod limits;
 mod maps;
 mod output;
 pub(crate) mod refine;

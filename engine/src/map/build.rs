@@ -15,6 +15,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::endpoints::{ChunkKey, Endpoints, Landing};
+use super::footprint::{Footprint, FootprintSink};
 use super::quadrature::{CellScratch, Quadrature};
 use super::{BuildRow, Extent, Map, MapStats, RegionIndex};
 use crate::components::ConfigTransitions;
@@ -79,6 +80,20 @@ pub struct BuildControl<'a> {
     pub endpoints: Option<&'a Endpoints>,
 }
 
+/// Arrivals of a cell's sample points by region, sorted by region: what simulating it gives.
+pub type Arrivals = Vec<(RegionId, u32)>;
+
+/// What a build may take from elsewhere instead of simulating, and what it records beside the
+/// map (the incremental rebuild after an edit uses both; `map::incremental`).
+#[derive(Default, Clone, Copy)]
+pub struct BuildExtras<'a> {
+    /// The arrivals of a cell known to be what simulating it would give: such a cell is not
+    /// simulated. The map is the one a build without it gives, bit for bit.
+    pub reuse: Option<&'a (dyn Fn(Cell) -> Option<Arrivals> + Sync)>,
+    /// Collects the footprint of every cell simulated.
+    pub footprints: Option<&'a FootprintSink>,
+}
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MapError {
     #[error("the map build was cancelled")]
@@ -133,9 +148,6 @@ impl Table {
     }
 }
 
-/// A cell's arrivals: `(region, count)` pairs sorted by region.
-pub(crate) type Arrivals = Vec<(RegionId, u32)>;
-
 /// The arrivals of a cell as built elsewhere (by the shards of a split build).
 pub(crate) type KnownRows<'a> = &'a dyn Fn(Cell) -> Result<Arrivals, MapError>;
 
@@ -145,14 +157,26 @@ pub fn build_map(
     control: &BuildControl<'_>,
     previous: Option<Map>,
 ) -> Result<Map, MapError> {
-    traverse(req, control, previous, None)
+    build_map_with(req, control, &BuildExtras::default(), previous)
 }
 
-/// The breadth-first build; a fresh cell's arrivals come from the simulator, or from `known`
-/// when given, so that a map joined from shards numbers its regions as a single build does.
+/// Builds (or extends) the map, reusing and recording what `extras` says.
+pub fn build_map_with(
+    req: &MapRequest<'_>,
+    control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
+    previous: Option<Map>,
+) -> Result<Map, MapError> {
+    traverse(req, control, extras, previous, None)
+}
+
+/// The breadth-first build; a fresh cell's arrivals come from the simulator (or from rows
+/// `extras` lends), or from `known` when given, so that a map joined from shards numbers its
+/// regions as a single build does.
 pub(crate) fn traverse(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     previous: Option<Map>,
     known: Option<KnownRows<'_>>,
 ) -> Result<Map, MapError> {
@@ -246,20 +270,32 @@ pub(crate) fn traverse(
             if cancelled(control) {
                 return Err(MapError::Cancelled);
             }
+            let mut reused: Vec<Option<Arrivals>> = block
+                .iter()
+                .map(|&c| {
+                    extras
+                        .reuse
+                        .filter(|_| !already(&rows, &table, c))
+                        .and_then(|reuse| reuse(c))
+                })
+                .collect();
+            let reused_count = reused.iter().filter(|r| r.is_some()).count() as u64;
+            counters.known.fetch_sub(reused_count, Ordering::Relaxed);
             let fresh: Vec<Cell> = block
                 .iter()
-                .copied()
-                .filter(|&c| !already(&rows, &table, c))
+                .zip(&reused)
+                .filter(|&(&c, r)| r.is_none() && !already(&rows, &table, c))
+                .map(|(&c, _)| c)
                 .collect();
             let mut results = match known {
                 Some(rows) => fresh
                     .iter()
                     .map(|&c| rows(c))
                     .collect::<Result<Vec<_>, _>>()?,
-                None => simulate_block(req, control, &counters, &fresh, level)?,
+                None => simulate_block(req, control, extras, &counters, &fresh, level)?,
             }
             .into_iter();
-            for &cell in block {
+            for (k, &cell) in block.iter().enumerate() {
                 let source = table.index(cell.region)?;
                 let config_rows = &mut rows.per_config[cell.config.0 as usize];
                 if config_rows.len() <= source as usize {
@@ -268,7 +304,10 @@ pub(crate) fn traverse(
                 let targets: BuildRow = match &config_rows[source as usize] {
                     Some(row) => row.clone(),
                     None => {
-                        let arrivals = results.next().expect("one result per fresh cell");
+                        let arrivals = match reused[k].take() {
+                            Some(arrivals) => arrivals,
+                            None => results.next().expect("one result per fresh cell"),
+                        };
                         let mut row = Vec::with_capacity(arrivals.len());
                         for (region, count) in arrivals {
                             match space.region_kind(region) {
@@ -334,7 +373,8 @@ pub(crate) fn simulate_cells(
         if cancelled(control) {
             return Err(MapError::Cancelled);
         }
-        for arrivals in simulate_block(req, control, &counters, block, 1)? {
+        for arrivals in simulate_block(req, control, &BuildExtras::default(), &counters, block, 1)?
+        {
             for &(region, count) in &arrivals {
                 match req.space.region_kind(region) {
                     RegionKind::Regular => {}
@@ -419,6 +459,7 @@ struct Worker {
 fn simulate_block(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     counters: &Counters,
     cells: &[Cell],
     level: u32,
@@ -449,7 +490,8 @@ fn simulate_block(
                 }
                 let cell = cells[c];
                 let lanes = LANES.min(samples - first);
-                let arrivals = simulate_chunk(req, control, w, counters, cell, first, lanes)?;
+                let arrivals =
+                    simulate_chunk(req, control, extras, w, counters, cell, first, lanes)?;
                 counters
                     .samples
                     .fetch_add(u64::from(lanes), Ordering::Relaxed);
@@ -479,9 +521,11 @@ fn simulate_block(
     Ok(per_cell)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn simulate_chunk(
     req: &MapRequest<'_>,
     control: &BuildControl<'_>,
+    extras: &BuildExtras<'_>,
     w: &mut Worker,
     counters: &Counters,
     cell: Cell,
@@ -512,11 +556,27 @@ fn simulate_chunk(
     if let Some(landing) = stored {
         w.batch.state.copy_from_slice(&landing.state);
         w.batch.modes.copy_from_slice(&landing.modes);
+        if let Some(sink) = extras.footprints {
+            sink.record(cell, &Footprint::UNKNOWN);
+        }
     } else {
         let start = w.batch.clone();
         let clock = Instant::now();
-        let stepped = catch_unwind(AssertUnwindSafe(|| {
-            req.system.step_batch(req.dt, &mut w.batch, &w.components)
+        let stepped = catch_unwind(AssertUnwindSafe(|| match extras.footprints {
+            None => req.system.step_batch(req.dt, &mut w.batch, &w.components),
+            Some(sink) => {
+                let mut footprint = Footprint::default();
+                if !req.system.step_batch_traced(
+                    req.dt,
+                    &mut w.batch,
+                    &w.components,
+                    &mut footprint,
+                ) {
+                    req.system.step_batch(req.dt, &mut w.batch, &w.components);
+                    footprint = Footprint::UNKNOWN;
+                }
+                sink.record(cell, &footprint);
+            }
         }));
         counters
             .step_nanos
