@@ -490,3 +490,46 @@ fn no_argument_without_a_terminal_points_to_the_headless_commands() {
     let help = ccmt().arg("--help").output().unwrap();
     assert!(String::from_utf8(help.stdout).unwrap().contains("tui"));
 }
+
+/// A large JSON report says how large before it is written, and the figure it gives is within
+/// 25 % of the file it then writes (depth 5 of the paper's baseline: about 32 MB); a small one
+/// says nothing.
+#[test]
+fn a_large_json_report_announces_its_size() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("deep.json");
+    let assert = ccmt()
+        .args(["run", "scenarios/paper-baseline.toml", "--depth", "5"])
+        .args([
+            "--truncation",
+            "1e-30",
+            "--no-importance",
+            "--format",
+            "json",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success();
+    let stderr = String::from_utf8_lossy(&assert.get_output().stderr).to_string();
+    let line = stderr
+        .lines()
+        .find(|l| l.starts_with("writing a JSON report of about "))
+        .unwrap_or_else(|| panic!("no size notice in {stderr:?}"));
+    let announced: f64 = line["writing a JSON report of about ".len()..]
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let written = std::fs::metadata(&out).unwrap().len() as f64 / 1e6;
+    assert!(
+        (announced / written - 1.0).abs() <= 0.25,
+        "announced {announced} MB, wrote {written} MB"
+    );
+    let small = ccmt()
+        .args(["run", "scenarios/paper-baseline.toml", "--format", "json"])
+        .assert()
+        .success();
+    assert!(!String::from_utf8_lossy(&small.get_output().stderr).contains("writing a JSON report"));
+}

@@ -166,6 +166,16 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
         RunFormat::Csv => report::RunFormat::Csv,
         RunFormat::Dot => report::RunFormat::Dot,
     };
+    if format == report::RunFormat::Json && !globals.quiet {
+        let bytes = report::json::estimated_bytes(&ctx);
+        if bytes >= LARGE_REPORT_BYTES {
+            eprintln!(
+                "writing a JSON report of about {:.1} MB ({} tree nodes)",
+                bytes as f64 / 1e6,
+                tree.nodes.len()
+            );
+        }
+    }
     write_out(args.output.as_deref(), &mut |w| {
         report::write_run(&ctx, format, w)
     })?;
@@ -176,6 +186,9 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
         ))),
     }
 }
+
+/// A JSON report at least this large says so on standard error before it is written.
+const LARGE_REPORT_BYTES: u64 = 16_000_000;
 
 /// The scenario's analysis settings with the command line's overrides, checked by the same
 /// functions that check the scenario's own.

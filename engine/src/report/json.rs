@@ -124,6 +124,20 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     out.write_all(b"}\n}\n")
 }
 
+/// Roughly the bytes `write` produces, known before it starts: about 144 bytes per tree node
+/// and 400 per step of a listed sequence (a step carries its cell's ranges, components and Top
+/// Event entries), measured on the paper's scenarios at depths 2 to 6, where it lands within
+/// 15 % of the written size (tests/cli.rs checks 25 %).
+pub fn estimated_bytes(ctx: &RunContext<'_>) -> u64 {
+    let limit = if ctx.top == 0 { usize::MAX } else { ctx.top };
+    let steps: u64 = ctx
+        .listed()
+        .take(limit)
+        .map(|n| ctx.tree.depth(n) as u64)
+        .sum();
+    4096 + 144 * ctx.tree.nodes.len() as u64 + 400 * steps
+}
+
 /// The tree as nested JSON, depth first with an explicit stack.
 fn write_tree(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
     let space = ctx.chain.map.space();
