@@ -180,7 +180,7 @@ const KEYMAPS: &[KeymapCase] = &[
         message: "2:1: `global.quit`: `quit` and `force_quit` have no key; give one of them a key, or the explorer cannot be left",
     },
     KeymapCase {
-        file: "[global]\nquit = [\"Z\"]\nforce_quit = []\n\n[grid]\nx_axis = [\"Z\"]\n",
+        file: "[global]\nquit = [\"W\"]\nforce_quit = []\n\n[grid]\nx_axis = [\"W\"]\n",
         message: "6:1: `grid.x_axis`: in [grid] every key of `quit` and `force_quit` is taken by the pane's own bindings (`x_axis` first), so the explorer cannot be left from there; keep one quitting key free",
     },
     KeymapCase {
@@ -197,7 +197,7 @@ const KEYMAPS: &[KeymapCase] = &[
     },
     KeymapCase {
         file: "[pane]\nquit = [\"q\"]\n",
-        message: "1:2: `pane`: unknown section [pane] (valid: global, editor, tree, grid, teach, popup, confirm, input)",
+        message: "1:2: `pane`: unknown section [pane] (valid: global, editor, tree, grid, chart, teach, popup, confirm, input)",
     },
     KeymapCase {
         file: "[tree]\nfly = [\"f\"]\n",
