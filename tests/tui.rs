@@ -3,76 +3,22 @@
 
 mod common;
 
+mod tui_driver;
+use tui_driver::{key, keys, open, press, screen, settle};
+
 use std::path::Path;
-use std::sync::mpsc::{self, Receiver};
+use std::sync::mpsc::{self};
 use std::time::{Duration, Instant};
 
 use ccmt::tui::app::{App, AppEvent, Popup, View};
 use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt::tui::render::{self, Theme};
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crossterm::event::KeyCode;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 
 const DRIFT: &str = "scenarios/drift-analytic.toml";
-
-fn open(path: &Path) -> (App, Receiver<AppEvent>) {
-    let (tx, rx) = mpsc::channel();
-    let (doc, model) = ScenarioDocument::open(path).unwrap();
-    (App::new(doc, model, Keymap::default_keys(), tx), rx)
-}
-
-/// Handles events until no job runs and none is waiting.
-fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        match rx.recv_timeout(Duration::from_millis(20)) {
-            Ok(e) => app.handle(e),
-            Err(_) if !app.busy() => {
-                app.handle(AppEvent::Tick);
-                if !app.busy() {
-                    return;
-                }
-            }
-            Err(_) => {}
-        }
-        assert!(Instant::now() < deadline, "the jobs did not finish");
-    }
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn keys(app: &mut App, rx: &Receiver<AppEvent>, text: &str) {
-    for c in text.chars() {
-        app.handle(key(KeyCode::Char(c)));
-        settle(app, rx);
-    }
-}
-
-fn press(app: &mut App, rx: &Receiver<AppEvent>, code: KeyCode) {
-    app.handle(key(code));
-    settle(app, rx);
-}
-
-fn screen(app: &mut App, width: u16, height: u16) -> String {
-    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
-    terminal
-        .draw(|f| render::draw(f, app, Theme { color: false }))
-        .unwrap();
-    let buffer = terminal.backend().buffer().clone();
-    let mut out = String::new();
-    for y in 0..buffer.area.height {
-        let line: String = (0..buffer.area.width)
-            .map(|x| buffer[(x, y)].symbol().to_string())
-            .collect();
-        out.push_str(line.trim_end());
-        out.push('\n');
-    }
-    out
-}
 
 /// Times and rates change from run to run; the snapshots hide them.
 macro_rules! snapshot {

@@ -6,29 +6,20 @@
 
 mod common;
 
+mod tui_driver;
+use tui_driver::{key, keys, open, press, screen, settle};
+
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::mpsc::{self, Receiver};
-use std::time::{Duration, Instant};
+use std::sync::mpsc::Receiver;
 
 use ccmt::tui::app::confirm::Mark;
 use ccmt::tui::app::{App, AppEvent, Focus, Popup, View};
-use ccmt::tui::editor::ScenarioDocument;
-use ccmt::tui::keymap::Keymap;
-use ccmt::tui::render::{self, Theme};
 use ccmt_engine::bpa::ROOT;
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-use ratatui::Terminal;
-use ratatui::backend::TestBackend;
+use crossterm::event::KeyCode;
 
 const DRIFT: &str = "scenarios/drift-analytic.toml";
-
-fn open(path: &Path) -> (App, Receiver<AppEvent>) {
-    let (tx, rx) = mpsc::channel();
-    let (doc, model) = ScenarioDocument::open(path).unwrap();
-    (App::new(doc, model, Keymap::default_keys(), tx), rx)
-}
 
 /// The drift scenario with some of its text replaced, in a temporary directory.
 fn drift_with(dir: &tempfile::TempDir, edits: &[(&str, &str)]) -> PathBuf {
@@ -40,57 +31,6 @@ fn drift_with(dir: &tempfile::TempDir, edits: &[(&str, &str)]) -> PathBuf {
     let path = dir.path().join("drift.toml");
     std::fs::write(&path, text).unwrap();
     path
-}
-
-/// Handles events until no job runs and none is waiting.
-fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
-    let deadline = Instant::now() + Duration::from_secs(120);
-    loop {
-        match rx.recv_timeout(Duration::from_millis(20)) {
-            Ok(e) => app.handle(e),
-            Err(_) if !app.busy() => {
-                app.handle(AppEvent::Tick);
-                if !app.busy() {
-                    return;
-                }
-            }
-            Err(_) => {}
-        }
-        assert!(Instant::now() < deadline, "the jobs did not finish");
-    }
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
-}
-
-fn keys(app: &mut App, rx: &Receiver<AppEvent>, text: &str) {
-    for c in text.chars() {
-        app.handle(key(KeyCode::Char(c)));
-        settle(app, rx);
-    }
-}
-
-fn press(app: &mut App, rx: &Receiver<AppEvent>, code: KeyCode) {
-    app.handle(key(code));
-    settle(app, rx);
-}
-
-fn screen(app: &mut App, width: u16, height: u16) -> String {
-    let mut terminal = Terminal::new(TestBackend::new(width, height)).unwrap();
-    terminal
-        .draw(|f| render::draw(f, app, Theme { color: false }))
-        .unwrap();
-    let buffer = terminal.backend().buffer().clone();
-    let mut out = String::new();
-    for y in 0..buffer.area.height {
-        let line: String = (0..buffer.area.width)
-            .map(|x| buffer[(x, y)].symbol().to_string())
-            .collect();
-        out.push_str(line.trim_end());
-        out.push('\n');
-    }
-    out
 }
 
 /// Times and rates change from run to run; the snapshots hide them.
