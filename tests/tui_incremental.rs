@@ -2,15 +2,17 @@
 //! its footprints, after a restart) lends the rows the edit leaves alone, and the map that
 //! lands is the one a full build of the edited scenario gives.
 
+mod tui_driver;
+use tui_driver::{key, settle};
+
 use std::path::Path;
 use std::sync::mpsc::{self, Receiver};
-use std::time::{Duration, Instant};
 
 use ccmt::tui::app::{App, AppEvent, Focus};
 use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt_engine::map::{BuildControl, build_map};
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crossterm::event::KeyCode;
 
 /// The car in the last 120 m before the target, 5 m × 2.5 m/s cells, 2 × 2 points.
 const CAR: &str = r#"
@@ -89,27 +91,6 @@ fn open(text: &str, cache: &Path) -> (App, Receiver<AppEvent>) {
         Some(cache.to_path_buf()),
     );
     (app, rx)
-}
-
-fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
-    let deadline = Instant::now() + Duration::from_secs(120);
-    loop {
-        match rx.recv_timeout(Duration::from_millis(20)) {
-            Ok(e) => app.handle(e),
-            Err(_) if !app.busy() => {
-                app.handle(AppEvent::Tick);
-                if !app.busy() {
-                    return;
-                }
-            }
-            Err(_) => {}
-        }
-        assert!(Instant::now() < deadline, "the jobs did not finish");
-    }
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
 }
 
 /// Types `value` into the field labelled `label` and accepts it.

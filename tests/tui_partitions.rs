@@ -3,14 +3,15 @@
 //! line following; a refined sub-range's ends step by one cell of the equal grid; a bad list is
 //! refused with the words `ccmt check` prints for the same file.
 
-use std::path::{Path, PathBuf};
-use std::sync::mpsc::{self, Receiver};
-use std::time::{Duration, Instant};
+mod tui_driver;
+use tui_driver::{key, open, settle};
 
-use ccmt::tui::app::{App, AppEvent, Focus};
-use ccmt::tui::editor::{FieldKind, ScenarioDocument};
-use ccmt::tui::keymap::Keymap;
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use ccmt::tui::app::{App, Focus};
+use ccmt::tui::editor::FieldKind;
+use crossterm::event::KeyCode;
 
 const DRIFT_X: &str = "lower = 0\nupper = 10\ncells = 10\n";
 
@@ -21,33 +22,6 @@ fn drift_with(dir: &Path, partition: &str) -> PathBuf {
     let path = dir.join("drift.toml");
     std::fs::write(&path, text.replace(DRIFT_X, partition)).unwrap();
     path
-}
-
-fn open(path: &Path) -> (App, Receiver<AppEvent>) {
-    let (tx, rx) = mpsc::channel();
-    let (doc, model) = ScenarioDocument::open(path).unwrap_or_else(|e| panic!("{e}"));
-    (App::new(doc, model, Keymap::default_keys(), tx), rx)
-}
-
-fn settle(app: &mut App, rx: &Receiver<AppEvent>) {
-    let deadline = Instant::now() + Duration::from_secs(60);
-    loop {
-        match rx.recv_timeout(Duration::from_millis(20)) {
-            Ok(e) => app.handle(e),
-            Err(_) if !app.busy() => {
-                app.handle(AppEvent::Tick);
-                if !app.busy() {
-                    return;
-                }
-            }
-            Err(_) => {}
-        }
-        assert!(Instant::now() < deadline, "the jobs did not finish");
-    }
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
 }
 
 fn select(app: &mut App, key_path: &str) {

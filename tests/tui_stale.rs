@@ -6,6 +6,9 @@
 //! the selected node through the results' own map, stale results must say so, and once the
 //! jobs settle the tree must equal the tree of a fresh explorer opened on the edited text.
 
+mod tui_driver;
+use tui_driver::key;
+
 use std::path::Path;
 use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
@@ -14,7 +17,7 @@ use ccmt::tui::app::{App, AppEvent, Focus, View};
 use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt::tui::render::{self, Theme};
-use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use crossterm::event::KeyCode;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 
@@ -25,10 +28,6 @@ fn open_text(text: &str) -> (App, Receiver<AppEvent>) {
     let doc = ScenarioDocument::from_text(None, "drift", Path::new("scenarios"), text).unwrap();
     let model = doc.model().unwrap();
     (App::new(doc, model, Keymap::default_keys(), tx), rx)
-}
-
-fn key(code: KeyCode) -> AppEvent {
-    AppEvent::Key(KeyEvent::new(code, KeyModifiers::NONE))
 }
 
 fn screen(app: &mut App, width: u16, height: u16) -> String {

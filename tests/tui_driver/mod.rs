@@ -17,7 +17,7 @@ use ratatui::backend::TestBackend;
 /// The explorer on a scenario file with the default keys, and the channel its jobs report on.
 pub fn open(path: &Path) -> (App, Receiver<AppEvent>) {
     let (tx, rx) = mpsc::channel();
-    let (doc, model) = ScenarioDocument::open(path).unwrap();
+    let (doc, model) = ScenarioDocument::open(path).unwrap_or_else(|e| panic!("{e}"));
     (App::new(doc, model, Keymap::default_keys(), tx), rx)
 }
 
