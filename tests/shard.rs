@@ -149,6 +149,22 @@ fn files_of(spec: &RandomChain, count: u32) -> Vec<(PathBuf, ShardFile)> {
         .collect()
 }
 
+/// Merges `files` into the reachable map of `spec`, as `ccmt merge` would.
+fn merge_reachable(
+    spec: &RandomChain,
+    files: Vec<(PathBuf, ShardFile)>,
+) -> Result<Map, MergeError> {
+    let built = build(spec, Extent::Reachable);
+    let req = built.setup.request();
+    merge(
+        &req,
+        &MapIdentity::of(&req),
+        Path::new("table.toml"),
+        &check_split(files).unwrap(),
+        &BuildControl::default(),
+    )
+}
+
 #[test]
 fn a_missing_shard_is_named() {
     let mut files = files_of(&fixed(), 4);
@@ -203,15 +219,7 @@ fn shards_of_another_map_than_the_scenario_gives_now_are_refused() {
     let files = files_of(&fixed(), 2);
     let mut changed = fixed();
     changed.seed = 9;
-    let built = build(&changed, Extent::Reachable);
-    let req = built.setup.request();
-    let result = merge(
-        &req,
-        &MapIdentity::of(&req),
-        Path::new("table.toml"),
-        &check_split(files).unwrap(),
-        &BuildControl::default(),
-    );
+    let result = merge_reachable(&changed, files);
     assert!(
         matches!(result, Err(MergeError::OtherMap { .. })),
         "{result:?}"
@@ -225,15 +233,7 @@ fn shards_of_another_executable_are_refused() {
         let rest = f.map_key().to_string();
         f.key = format!("ccmt 0.0.0 exe-size=1 exe-mtime=2\n{rest}");
     }
-    let built = build(&fixed(), Extent::Reachable);
-    let req = built.setup.request();
-    let result = merge(
-        &req,
-        &MapIdentity::of(&req),
-        Path::new("table.toml"),
-        &check_split(files).unwrap(),
-        &BuildControl::default(),
-    );
+    let result = merge_reachable(&fixed(), files);
     assert!(
         matches!(result, Err(MergeError::OtherExecutable { .. })),
         "{result:?}"
@@ -247,15 +247,7 @@ fn a_shard_holding_another_share_is_refused() {
     // the cells are not where they belong.
     files[0].1.rows.shard.index = 1;
     files[1].1.rows.shard.index = 0;
-    let built = build(&fixed(), Extent::Reachable);
-    let req = built.setup.request();
-    let result = merge(
-        &req,
-        &MapIdentity::of(&req),
-        Path::new("table.toml"),
-        &check_split(files).unwrap(),
-        &BuildControl::default(),
-    );
+    let result = merge_reachable(&fixed(), files);
     assert!(
         matches!(result, Err(MergeError::WrongCells { .. })),
         "{result:?}"
@@ -273,15 +265,7 @@ fn arrivals_that_are_not_the_cells_points_are_refused() {
         .find(|(_, a)| !a.is_empty())
         .unwrap();
     arrivals[0].1 += 1;
-    let built = build(&fixed(), Extent::Reachable);
-    let req = built.setup.request();
-    let result = merge(
-        &req,
-        &MapIdentity::of(&req),
-        Path::new("table.toml"),
-        &check_split(files).unwrap(),
-        &BuildControl::default(),
-    );
+    let result = merge_reachable(&fixed(), files);
     assert!(
         matches!(result, Err(MergeError::WrongCells { .. })),
         "{result:?}"
