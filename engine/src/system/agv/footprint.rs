@@ -33,6 +33,7 @@ use std::cell::Cell as Slot;
 
 use super::Agv;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
+use super::lanes::Isa;
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
 use crate::map::footprint::{EditReach, Footprint, Span};
@@ -68,6 +69,8 @@ const TINY: f64 = 1e-300;
 
 /// Something shown every decision of the controller along a step.
 pub trait Observer {
+    /// False where `saw` does nothing, so that the lanes skip building its arguments.
+    const SEES: bool = true;
     fn saw(&self, agv: &Agv, state: &State, decision: &Decision);
 }
 
@@ -75,6 +78,7 @@ pub trait Observer {
 pub struct Unobserved;
 
 impl Observer for Unobserved {
+    const SEES: bool = false;
     #[inline(always)]
     fn saw(&self, _: &Agv, _: &State, _: &Decision) {}
 }
@@ -173,7 +177,9 @@ fn saturated_time_gaps(p: &ControllerParams, u: f64, c: f64) -> (f64, f64) {
     if a < h0 && h0 < b { (a, b) } else { NO_GAPS }
 }
 
-/// `System::step` point by point over a batch, recording the footprint of all its points.
+/// `System::step` over a batch, recording the footprint of all its points: in lanes, or point
+/// by point where batched steps are off. A footprint is a union of what each decision showed
+/// (bits or-ed, spans widened), so the order of the decisions does not change it.
 pub fn step_batch_traced(
     agv: &Agv,
     dt: f64,
@@ -182,18 +188,34 @@ pub fn step_batch_traced(
     footprint: &mut Footprint,
 ) {
     let recorder = Recorder(Slot::new(*footprint));
+    if crate::system::batched_steps_enabled() {
+        agv.step_batch_lanes_observed(Isa::detect(), dt, batch, components, &recorder);
+        *footprint = recorder.0.get();
+        return;
+    }
+    step_batch_traced_each(agv, dt, batch, &recorder, components);
+    *footprint = recorder.0.get();
+}
+
+/// `step_batch_traced` point by point.
+fn step_batch_traced_each(
+    agv: &Agv,
+    dt: f64,
+    batch: &mut SampleBatch,
+    recorder: &Recorder,
+    components: &[u32],
+) {
     let delivery = agv.brake.delivery(components);
     for i in 0..batch.lanes {
         let mut x: State = [0.0; 6];
         for (slot, &d) in x.iter_mut().zip(&agv.order) {
             *slot = batch.get(d, i);
         }
-        agv.advance_observed(&mut x, dt, delivery, &recorder);
+        agv.advance_observed(&mut x, dt, delivery, recorder);
         for (&value, &d) in x.iter().zip(&agv.order) {
             batch.set(d, i, value);
         }
     }
-    *footprint = recorder.0.get();
 }
 
 /// Which footprints the edit from `before` to `after` reaches; `None` when it may reach every
@@ -303,5 +325,111 @@ fn threshold_same(f: &Footprint, a: Threshold, b: Threshold) -> bool {
             s.is_empty() || s.hi < lo * (1.0 - GAP_MARGIN) || s.lo > hi * (1.0 + GAP_MARGIN)
         }
         _ => false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::controller::ControllerParams;
+    use super::super::params::VehicleParams;
+    use super::super::vehicle::X;
+    use super::super::{BrakeModel, DEFAULT_STEP};
+    use super::*;
+
+    fn bits(f: &Footprint) -> (u64, [[u64; 2]; 3]) {
+        (f.marks, f.spans.map(|s| [s.lo.to_bits(), s.hi.to_bits()]))
+    }
+
+    /// The lanes' queue over a batch against the points one by one: the same end states and
+    /// the same footprint, bit for bit, on batches mixing straight and lateral points, every
+    /// controller mode, and points that come to rest after different numbers of steps (so the
+    /// lanes take new points at different times).
+    #[test]
+    fn lanes_record_the_footprint_of_the_points_one_by_one() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for design in [
+            ControllerParams::paper_baseline(),
+            ControllerParams::paper_modified().with_time_gap_thresholds(),
+        ] {
+            let brake = BrakeModel {
+                component: Some(0),
+                delivery: vec![1.0, 0.5, 0.25],
+            };
+            let agv = Agv::new(
+                VehicleParams::lincoln_mks_2009().unwrap(),
+                design,
+                brake,
+                DEFAULT_STEP,
+            )
+            .unwrap();
+            let target = agv.controller.params.target_x;
+            for (round, n) in [1, 2, 3, 4, 5, 7, 9, 16, 33].into_iter().enumerate() {
+                let mut batch = SampleBatch::new(6, 0, n);
+                for i in 0..n {
+                    let near = next() < 0.5;
+                    let mut s: State = if near {
+                        // Slow and close: brakes to rest within the step, at a time of its own.
+                        [
+                            next() * 3.0,
+                            0.0,
+                            0.0,
+                            target - 1.0 - next() * 8.0,
+                            0.0,
+                            0.0,
+                        ]
+                    } else {
+                        [next() * 25.0, 0.0, 0.0, target - next() * 160.0, 0.0, 0.0]
+                    };
+                    if round % 2 == 1 && next() < 0.5 {
+                        s[Y] = (next() - 0.5) * 2.0;
+                        s[V] = (next() - 0.5) * 0.2;
+                    }
+                    if i == 0 {
+                        s[U] = 0.0; // at rest from the start
+                        s[X] = target - 4.0;
+                    }
+                    for (k, &d) in agv.order.iter().enumerate() {
+                        batch.set(d, i, s[k]);
+                    }
+                }
+                for (component, isa) in
+                    (0..3).flat_map(|c| Isa::available().into_iter().map(move |i| (c, i)))
+                {
+                    let mut lanes = batch.clone();
+                    let mut each = batch.clone();
+                    let recorder = Recorder(Slot::new(Footprint::default()));
+                    agv.step_batch_lanes_observed(
+                        isa,
+                        2.0 / 3.0,
+                        &mut lanes,
+                        &[component],
+                        &recorder,
+                    );
+                    let from_lanes = recorder.0.get();
+                    let recorder = Recorder(Slot::new(Footprint::default()));
+                    step_batch_traced_each(&agv, 2.0 / 3.0, &mut each, &recorder, &[component]);
+                    let from_each = recorder.0.get();
+                    let states =
+                        |b: &SampleBatch| b.state.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(
+                        states(&lanes),
+                        states(&each),
+                        "{n} points, brake state {component}"
+                    );
+                    assert_eq!(
+                        bits(&from_lanes),
+                        bits(&from_each),
+                        "{n} points, brake state {component}"
+                    );
+                    assert!(from_each.marks != 0);
+                }
+            }
+        }
     }
 }

@@ -5,16 +5,49 @@
 //! tests compare them); plain arrays, which the compiler vectorises.
 //!
 //! A lane that comes to rest and is held stops where the scalar loop breaks: its state is kept
-//! while the others go on, and the batch ends when every lane has stopped.
+//! while the others go on. Over a batch the lanes take the points in turn
+//! (`step_batch_lanes_observed`), a lane that has finished its point taking the next.
 
 #![allow(clippy::needless_range_loop)] // lane `l` of several parallel arrays at once
 
 use super::Agv;
+use super::footprint::{Observer, Unobserved};
 use super::vehicle::{R, State, U, V};
 use crate::system::SampleBatch;
 
 /// Points advanced together.
 pub const LANES: usize = 4;
+
+/// The instruction set the flow is compiled for. With AVX, four `f64` lanes fit one
+/// register (the baseline x86-64 has two); the arithmetic is the same IEEE operations either
+/// way (no fused multiply-add: Rust never contracts `a * b + c`), so both give the same bits
+/// (the tests run both).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Isa {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx,
+}
+
+impl Isa {
+    /// The widest this CPU runs.
+    pub fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            return Isa::Avx;
+        }
+        Isa::Baseline
+    }
+
+    /// Every instruction set this CPU runs (for the tests).
+    pub fn available() -> Vec<Self> {
+        let mut all = vec![Isa::Baseline];
+        if Self::detect() != Isa::Baseline {
+            all.push(Self::detect());
+        }
+        all
+    }
+}
 
 /// One number per lane.
 pub type F = [f64; LANES];
@@ -54,70 +87,211 @@ pub fn any(mask: M) -> bool {
 }
 
 impl Agv {
-    /// `dx/dt` of each lane under the controller.
-    #[inline]
-    fn flow_lanes(&self, x: &[F; 6], delivery: f64) -> [F; 6] {
-        let input = self.controller.input_lanes(&self.vehicle, x, delivery);
-        self.vehicle.derivative_lanes(x, &input)
-    }
-
-    /// `advance` of each lane whose flag in `live` is set (the others are left as they are).
-    pub fn advance_lanes(&self, x: &mut [F; 6], duration: f64, delivery: f64, mut live: M) {
-        let count = (duration / self.step).round().max(1.0);
-        let h = duration / count;
-        let half = 0.5 * h;
-        let sixth = h / 6.0;
-        for _ in 0..count as u32 {
-            if !any(live) {
-                break;
-            }
-            // One RK4 step, as `rk4_step` takes it, then the stop rule.
-            let k1 = self.flow_lanes(x, delivery);
-            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k1[i][l]));
-            let k2 = self.flow_lanes(&y, delivery);
-            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k2[i][l]));
-            let k3 = self.flow_lanes(&y, delivery);
-            let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + h * k3[i][l]));
-            let k4 = self.flow_lanes(&y, delivery);
-            for i in 0..6 {
-                let next = lanes(|l| {
-                    let step =
-                        x[i][l] + sixth * (k1[i][l] + 2.0 * (k2[i][l] + k3[i][l]) + k4[i][l]);
-                    if i == U && step < 0.0 { 0.0 } else { step }
-                });
-                x[i] = select(live, next, x[i]);
-            }
-            // At rest and held: the lane's state is a fixed point; it stops here.
-            let resting: M =
-                lanes(|l| live[l] && x[U][l] == 0.0 && x[V][l] == 0.0 && x[R][l] == 0.0);
-            if any(resting) {
-                let d = self.flow_lanes(x, delivery);
-                for l in 0..LANES {
-                    if resting[l] && (0..6).all(|i| d[i][l] == 0.0) {
-                        live[l] = false;
-                    }
-                }
-            }
+    /// `dx/dt` of each lane under the controller, its decision shown to `observer` in the
+    /// lanes of `shown`: the controller and the vehicle, inlined into one function per
+    /// instruction set.
+    #[inline(always)]
+    fn flow_lanes<O: Observer>(
+        &self,
+        isa: Isa,
+        x: &[F; 6],
+        delivery: f64,
+        shown: M,
+        observer: &O,
+    ) -> [F; 6] {
+        match isa {
+            Isa::Baseline => self.flow_lanes_baseline(x, delivery, shown, observer),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `Isa::detect` gives `Avx` only where the CPU has AVX.
+            Isa::Avx => unsafe { self.flow_lanes_avx(x, delivery, shown, observer) },
         }
     }
 
-    /// `System::step_batch`: the batch's points `LANES` at a time; the lanes past the end of a
-    /// short last group hold copies of its last point and do not move.
-    pub fn step_batch_lanes(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
-        let delivery = self.brake.delivery(components);
-        let n = batch.lanes;
-        for start in (0..n).step_by(LANES) {
-            let count = LANES.min(n - start);
-            let mut x = [[0.0; LANES]; 6];
-            for (k, &d) in self.order.iter().enumerate() {
-                for l in 0..LANES {
-                    x[k][l] = batch.state[d * n + start + l.min(count - 1)];
+    #[inline(never)]
+    fn flow_lanes_baseline<O: Observer>(
+        &self,
+        x: &[F; 6],
+        delivery: f64,
+        shown: M,
+        observer: &O,
+    ) -> [F; 6] {
+        self.flow_lanes_inline(x, delivery, shown, observer)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    #[inline(never)]
+    fn flow_lanes_avx<O: Observer>(
+        &self,
+        x: &[F; 6],
+        delivery: f64,
+        shown: M,
+        observer: &O,
+    ) -> [F; 6] {
+        self.flow_lanes_inline(x, delivery, shown, observer)
+    }
+
+    #[inline(always)]
+    fn flow_lanes_inline<O: Observer>(
+        &self,
+        x: &[F; 6],
+        delivery: f64,
+        shown: M,
+        observer: &O,
+    ) -> [F; 6] {
+        let d = self.controller.decide_lanes(&self.vehicle, x, delivery);
+        if O::SEES {
+            for l in 0..LANES {
+                if shown[l] {
+                    observer.saw(self, &take(x, l), &d.lane(l));
                 }
             }
-            self.advance_lanes(&mut x, dt, delivery, lanes(|l| l < count));
-            for (k, &d) in self.order.iter().enumerate() {
-                for l in 0..count {
-                    batch.state[d * n + start + l] = x[k][l];
+        }
+        self.vehicle.derivative_lanes(x, &d.input)
+    }
+
+    /// One RK4 step of `h`, as `rk4_step` takes it, then the stop rule, in the lanes of `live`
+    /// (the others are left as they are).
+    #[inline(always)]
+    fn rk4_step_lanes<O: Observer>(
+        &self,
+        isa: Isa,
+        x: &mut [F; 6],
+        h: f64,
+        delivery: f64,
+        live: M,
+        observer: &O,
+    ) {
+        let half = 0.5 * h;
+        let sixth = h / 6.0;
+        let k1 = self.flow_lanes(isa, x, delivery, live, observer);
+        let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k1[i][l]));
+        let k2 = self.flow_lanes(isa, &y, delivery, live, observer);
+        let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + half * k2[i][l]));
+        let k3 = self.flow_lanes(isa, &y, delivery, live, observer);
+        let y: [F; 6] = std::array::from_fn(|i| lanes(|l| x[i][l] + h * k3[i][l]));
+        let k4 = self.flow_lanes(isa, &y, delivery, live, observer);
+        for i in 0..6 {
+            let next = lanes(|l| {
+                let step = x[i][l] + sixth * (k1[i][l] + 2.0 * (k2[i][l] + k3[i][l]) + k4[i][l]);
+                if i == U && step < 0.0 { 0.0 } else { step }
+            });
+            x[i] = select(live, next, x[i]);
+        }
+    }
+
+    /// The lanes of `live` at rest and held after a step, where the scalar loop stops: the
+    /// state is a fixed point of the flow (evaluated, as the scalar test does, only where `u`,
+    /// `v` and `r` are zero).
+    #[inline(always)]
+    fn held_lanes<O: Observer>(
+        &self,
+        isa: Isa,
+        x: &[F; 6],
+        delivery: f64,
+        live: M,
+        observer: &O,
+    ) -> M {
+        let resting: M = lanes(|l| live[l] && x[U][l] == 0.0 && x[V][l] == 0.0 && x[R][l] == 0.0);
+        if !any(resting) {
+            return [false; LANES];
+        }
+        let d = self.flow_lanes(isa, x, delivery, resting, observer);
+        lanes(|l| resting[l] && (0..6).all(|i| d[i][l] == 0.0))
+    }
+
+    /// The RK4 steps `advance` takes over `duration`, and their length.
+    #[inline]
+    fn substeps(&self, duration: f64) -> (u32, f64) {
+        let count = (duration / self.step).round().max(1.0);
+        (count as u32, duration / count)
+    }
+
+    /// `advance` of each lane whose flag in `live` is set (the others are left as they are),
+    /// all lanes over the same duration.
+    pub fn advance_lanes(
+        &self,
+        isa: Isa,
+        x: &mut [F; 6],
+        duration: f64,
+        delivery: f64,
+        mut live: M,
+    ) {
+        let (count, h) = self.substeps(duration);
+        for _ in 0..count {
+            if !any(live) {
+                break;
+            }
+            self.rk4_step_lanes(isa, x, h, delivery, live, &Unobserved);
+            let held = self.held_lanes(isa, x, delivery, live, &Unobserved);
+            live = lanes(|l| live[l] && !held[l]);
+        }
+    }
+
+    /// `System::step_batch`: every point of the batch advanced by `dt` in lanes.
+    pub fn step_batch_lanes(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
+        self.step_batch_lanes_observed(Isa::detect(), dt, batch, components, &Unobserved);
+    }
+
+    /// `step_batch_lanes`, showing `observer` every decision of every point, as
+    /// `advance_observed` shows them point by point.
+    ///
+    /// The lanes form a queue over the batch's points: a lane whose point has come to rest or
+    /// taken all its steps hands its end state back and takes the next point, so no lane idles
+    /// while points remain (points that brake to a stop after different numbers of steps would
+    /// otherwise hold their group until the last of them stops). Each point sees the scalar
+    /// operations whatever lane it runs in, so the end states do not depend on the order.
+    pub(crate) fn step_batch_lanes_observed<O: Observer>(
+        &self,
+        isa: Isa,
+        dt: f64,
+        batch: &mut SampleBatch,
+        components: &[u32],
+        observer: &O,
+    ) {
+        let delivery = self.brake.delivery(components);
+        let n = batch.lanes;
+        if n == 0 {
+            return;
+        }
+        let (count, h) = self.substeps(dt);
+        let order = self.order;
+        let load = |x: &mut [F; 6], l: usize, i: usize, state: &[f64]| {
+            for (k, &d) in order.iter().enumerate() {
+                x[k][l] = state[d * n + i];
+            }
+        };
+        // Lanes without a point hold a copy of the first one and are never live.
+        let mut x = [[0.0; LANES]; 6];
+        let mut point: [Option<usize>; LANES] = [None; LANES];
+        let mut left = [count; LANES];
+        for l in 0..LANES {
+            load(&mut x, l, l.min(n - 1), &batch.state);
+            if l < n {
+                point[l] = Some(l);
+            }
+        }
+        let mut next = LANES.min(n);
+        loop {
+            let live: M = lanes(|l| point[l].is_some());
+            if !any(live) {
+                break;
+            }
+            self.rk4_step_lanes(isa, &mut x, h, delivery, live, observer);
+            let held = self.held_lanes(isa, &x, delivery, live, observer);
+            for l in 0..LANES {
+                let Some(i) = point[l] else { continue };
+                left[l] -= 1;
+                if held[l] || left[l] == 0 {
+                    for (k, &d) in order.iter().enumerate() {
+                        batch.state[d * n + i] = x[k][l];
+                    }
+                    point[l] = (next < n).then_some(next);
+                    if next < n {
+                        load(&mut x, l, next, &batch.state);
+                        left[l] = count;
+                        next += 1;
+                    }
                 }
             }
         }
@@ -169,13 +343,26 @@ mod tests {
         }
     }
 
-    /// Each lane of `advance_lanes` against `advance` on the same state, bit for bit.
+    /// Each lane of `advance_lanes` against `advance` on the same state, bit for bit, with
+    /// every instruction set the CPU runs.
     fn assert_lanes_match(agv: &Agv, states: &[State; LANES], dt: f64, delivery: f64) {
+        for isa in Isa::available() {
+            assert_lanes_match_with(isa, agv, states, dt, delivery);
+        }
+    }
+
+    fn assert_lanes_match_with(
+        isa: Isa,
+        agv: &Agv,
+        states: &[State; LANES],
+        dt: f64,
+        delivery: f64,
+    ) {
         let mut x = [[0.0; LANES]; 6];
         for (l, s) in states.iter().enumerate() {
             put(&mut x, l, s);
         }
-        agv.advance_lanes(&mut x, dt, delivery, [true; LANES]);
+        agv.advance_lanes(isa, &mut x, dt, delivery, [true; LANES]);
         for (l, s) in states.iter().enumerate() {
             let mut scalar = *s;
             agv.advance(&mut scalar, dt, delivery);
@@ -183,7 +370,7 @@ mod tests {
             assert_eq!(
                 scalar.map(f64::to_bits),
                 batched.map(f64::to_bits),
-                "lane {l} from {s:?}: scalar {scalar:?}, lanes {batched:?}"
+                "{isa:?} lane {l} from {s:?}: scalar {scalar:?}, lanes {batched:?}"
             );
         }
     }
@@ -286,19 +473,28 @@ mod tests {
                     batch.set(agv.order[k], i, s[k]);
                 }
             }
-            let mut one_by_one = batch.clone();
-            for component in 0..4 {
-                agv.step_batch_lanes(2.0 / 3.0, &mut batch, &[component]);
-                step_each(&agv, 2.0 / 3.0, &mut one_by_one, &[component]);
-                assert_eq!(
-                    batch.state.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
-                    one_by_one
-                        .state
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>(),
-                    "{n} points, brake state {component}"
-                );
+            for isa in Isa::available() {
+                let mut batch = batch.clone();
+                let mut one_by_one = batch.clone();
+                for component in 0..4 {
+                    agv.step_batch_lanes_observed(
+                        isa,
+                        2.0 / 3.0,
+                        &mut batch,
+                        &[component],
+                        &Unobserved,
+                    );
+                    step_each(&agv, 2.0 / 3.0, &mut one_by_one, &[component]);
+                    assert_eq!(
+                        batch.state.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                        one_by_one
+                            .state
+                            .iter()
+                            .map(|x| x.to_bits())
+                            .collect::<Vec<_>>(),
+                        "{isa:?}, {n} points, brake state {component}"
+                    );
+                }
             }
         }
     }

@@ -3,45 +3,98 @@
 //! steer, each with the scalar operations in their order (branches as selects), so that lanes
 //! in different modes, or switching modes within a step, get the scalar inputs bit for bit.
 
-use super::super::lanes::{F, LANES, clamp, lanes};
+use super::super::lanes::{F, LANES, M, clamp, lanes};
 use super::super::params::GRAVITY;
+use super::super::threshold::Threshold;
 use super::super::vehicle::lanes::InputLanes;
-use super::super::vehicle::{PSI, R, U, V, Vehicle, X, Y};
-use super::Controller;
+use super::super::vehicle::{Input, PSI, R, U, V, Vehicle, X, Y};
+use super::{Controller, Decision, Mode};
+
+/// `Decision` per lane.
+#[derive(Debug, Clone, Copy)]
+pub struct DecisionLanes {
+    pub clearance: F,
+    pub accel: F,
+    pub strong: M,
+    pub light: M,
+    pub within_range: M,
+    pub input: InputLanes,
+}
+
+impl DecisionLanes {
+    /// Lane `l` as the scalar `decide` gives it.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Decision {
+        let mode = if self.strong[l] {
+            Mode::StrongBrake
+        } else if self.light[l] {
+            Mode::LightBrake
+        } else if self.within_range[l] {
+            Mode::Following
+        } else {
+            Mode::LaneTracking
+        };
+        Decision {
+            mode,
+            clearance: self.clearance[l],
+            accel: self.accel[l],
+            input: Input {
+                steer: self.input.steer[l],
+                traction: self.input.traction[l],
+                brake: self.input.brake[l],
+            },
+        }
+    }
+}
 
 impl Controller {
-    /// The inputs `decide` gives in each lane's state.
-    #[inline]
-    pub fn input_lanes(&self, vehicle: &Vehicle, x: &[F; 6], delivery: f64) -> InputLanes {
+    /// What `decide` gives in each lane's state. Written as plain loops over the lanes with
+    /// every branch a select (both arms computed, non-short-circuit `&`), which the compiler
+    /// turns into vector instructions; the threshold's kind is matched once, outside them.
+    #[inline(always)]
+    pub fn decide_lanes(&self, vehicle: &Vehicle, x: &[F; 6], delivery: f64) -> DecisionLanes {
         let p = &self.params;
         let t = &p.tuning;
         let u = &x[U];
-        let clearance = lanes(|l| p.target_x - x[X][l]);
-        let strong = lanes(|l| clearance[l] < p.strong_brake.at(u[l]));
-        let light = lanes(|l| clearance[l] < p.light_brake.at(u[l]));
-        let accel = lanes(|l| {
-            let (u, c) = (u[l], clearance[l]);
+        let strong_at = threshold_lanes(p.strong_brake, u);
+        let light_at = threshold_lanes(p.light_brake, u);
+        let mut clearance = [0.0; LANES];
+        let mut strong = [false; LANES];
+        let mut light = [false; LANES];
+        let mut within_range = [false; LANES];
+        let mut accel = [0.0; LANES];
+        for l in 0..LANES {
+            let (u, c) = (u[l], p.target_x - x[X][l]);
+            clearance[l] = c;
+            strong[l] = c < strong_at[l];
+            light[l] = c < light_at[l];
+            within_range[l] = c <= p.sensor_range;
             let hold_speed = t.speed_gain * (p.speed_limit - u);
             let tracking = clamp(hold_speed, -t.comfort_decel, t.accel_max);
             let delta = c - t.standstill_gap - p.time_gap * u;
             let gap = (-u + t.follow_gap_gain * delta) / p.time_gap;
             let following = clamp(gap.min(hold_speed), -t.comfort_decel, t.accel_max);
-            if strong[l] {
+            let unbraked = if within_range[l] { following } else { tracking };
+            let braked = if strong[l] {
                 -p.strong_brake_decel
-            } else if light[l] {
-                -p.light_brake_decel
-            } else if c <= p.sensor_range {
-                following
             } else {
-                tracking
-            }
-        });
+                -p.light_brake_decel
+            };
+            accel[l] = if strong[l] | light[l] {
+                braked
+            } else {
+                unbraked
+            };
+        }
         // `longitudinal_forces`, with `resistance` and `traction_limit` written out.
         let v = &vehicle.params;
         let mass = vehicle.mass();
         let rolling_weight = v.rolling_resistance * mass * GRAVITY;
         let drag = 0.5 * v.air_density * v.drag_area;
         let power = v.driveline_efficiency * v.engine_power;
+        // `max` and `min` written as comparisons: the same results here (`u.max(1e-9)` is 1e-9
+        // for a NaN `u` either way, and the limit is never NaN), and the compiler vectorises
+        // them where `f64::max`'s NaN handling made it branch lane by lane.
         let mut traction = [0.0; LANES];
         let mut brake = [0.0; LANES];
         for l in 0..LANES {
@@ -52,28 +105,56 @@ impl Controller {
                 0.0
             };
             let force = mass * accel[l] + resistance;
-            let limit = (power / u.max(1e-9)).min(v.max_traction_force);
+            let power_limited = power / if u > 1e-9 { u } else { 1e-9 };
+            let limit = if power_limited < v.max_traction_force {
+                power_limited
+            } else {
+                v.max_traction_force
+            };
             let pulls = force >= 0.0;
-            traction[l] = if pulls { force.min(limit) } else { 0.0 };
+            let pulled = if force < limit { force } else { limit };
+            traction[l] = if pulls { pulled } else { 0.0 };
             brake[l] = if pulls { 0.0 } else { -force * delivery };
         }
         // The lane keeper, where a lane is off the lane centre or not heading straight.
-        let centred =
-            lanes(|l| x[Y][l] == 0.0 && x[PSI][l] == 0.0 && x[V][l] == 0.0 && x[R][l] == 0.0);
+        let mut centred = [false; LANES];
+        for l in 0..LANES {
+            centred[l] =
+                (x[Y][l] == 0.0) & (x[PSI][l] == 0.0) & (x[V][l] == 0.0) & (x[R][l] == 0.0);
+        }
         let mut steer = [0.0; LANES];
         if !centred.iter().all(|&c| c) {
             for l in 0..LANES {
                 if !centred[l] {
                     let k = self.schedule.gain(u[l]);
-                    steer[l] =
-                        -(k[0] * x[Y][l] + k[1] * x[PSI][l] + k[2] * x[V][l] + k[3] * x[R][l]);
+                    steer[l] = clamp(
+                        -(k[0] * x[Y][l] + k[1] * x[PSI][l] + k[2] * x[V][l] + k[3] * x[R][l]),
+                        -self.max_steer,
+                        self.max_steer,
+                    );
                 }
             }
         }
-        InputLanes {
-            steer: lanes(|l| clamp(steer[l], -self.max_steer, self.max_steer)),
-            traction,
-            brake,
+        DecisionLanes {
+            clearance,
+            accel,
+            strong,
+            light,
+            within_range,
+            input: InputLanes {
+                steer,
+                traction,
+                brake,
+            },
         }
+    }
+}
+
+/// `Threshold::at` of each lane's speed.
+#[inline(always)]
+fn threshold_lanes(threshold: Threshold, u: &F) -> F {
+    match threshold {
+        Threshold::Distance(d) => [d; LANES],
+        Threshold::TimeGap(gap) => lanes(|l| gap * u[l]),
     }
 }

@@ -1,6 +1,7 @@
 //! `Vehicle::derivative` over `LANES` states at once (structure of arrays): every operation of
 //! the scalar path, in the same order, lane by lane, with its branches turned into selects, so
-//! each lane's result has the scalar result's bits. The straight-ahead path runs alone when
+//! each lane's result has the scalar result's bits. Everything here is inlined into the two
+//! compiled versions of the flow (`lanes::Isa`). The straight-ahead path runs alone when
 //! every lane drives straight, the general one alone when none does, both (then selected)
 //! when the lanes differ.
 
@@ -18,7 +19,7 @@ pub struct InputLanes {
 
 impl Vehicle {
     /// `derivative` of each lane.
-    #[inline]
+    #[inline(always)]
     pub fn derivative_lanes(&self, x: &[F; 6], input: &InputLanes) -> [F; 6] {
         let straight: M = lanes(|l| {
             x[V][l] == 0.0 && x[R][l] == 0.0 && x[PSI][l] == 0.0 && input.steer[l] == 0.0
@@ -34,7 +35,7 @@ impl Vehicle {
         std::array::from_fn(|k| select(straight, fast[k], general[k]))
     }
 
-    #[inline]
+    #[inline(always)]
     fn drag_and_commanded_accel_lanes(&self, u: &F, input: &InputLanes) -> (F, F) {
         let rolling_weight = self.rolling * self.mass * GRAVITY;
         let drag = lanes(|l| self.drag * u[l] * u[l].abs());
@@ -47,7 +48,7 @@ impl Vehicle {
     }
 
     /// `straight_derivative` of each lane.
-    #[inline]
+    #[inline(always)]
     fn straight_lanes(&self, u: &F, input: &InputLanes) -> [F; 6] {
         let (drag, ax) = self.drag_and_commanded_accel_lanes(u, input);
         let mut du = [0.0; LANES];
@@ -89,7 +90,7 @@ impl Vehicle {
     }
 
     /// `general_derivative` of each lane.
-    #[inline]
+    #[inline(always)]
     fn general_lanes(&self, x: &[F; 6], input: &InputLanes) -> [F; 6] {
         let (sd, cd) = sin_cos_lanes(&input.steer);
         let (drag, ax) = self.drag_and_commanded_accel_lanes(&x[U], input);
@@ -221,7 +222,7 @@ fn lateral_capacity(mu_fz: f64, fx: f64) -> f64 {
 
 /// `sin_cos_small` of each lane: the series in every lane, then the lanes at 0 and those
 /// beyond 1 rad (never a steer angle) replaced as the scalar function does.
-#[inline]
+#[inline(always)]
 pub fn sin_cos_lanes(x: &F) -> (F, F) {
     let mut s = [0.0; LANES];
     let mut c = [0.0; LANES];
