@@ -150,6 +150,7 @@ impl App {
             Ok((doc, model)) => {
                 self.document.doc = doc;
                 self.editor.problem = None;
+                self.edited_at = Some(std::time::Instant::now());
                 self.on_model_changed(model);
                 true
             }

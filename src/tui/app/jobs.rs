@@ -209,6 +209,12 @@ impl App {
                     ),
                     Some(stop) => format!("BPA: {n} sequences; {stop}"),
                 };
+                if let Some(at) = self.edited_at.take() {
+                    self.status.push_str(&format!(
+                        " · current {:.2} s after the edit",
+                        at.elapsed().as_secs_f64()
+                    ));
+                }
                 self.results = Some(results);
                 self.on_new_analysis();
             }

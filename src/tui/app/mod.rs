@@ -147,6 +147,9 @@ pub struct App {
     pub popup: Option<Popup>,
     pub explain: bool,
     pub auto_rebuild: bool,
+    /// When the model last changed by an edit, until the tree is current again: the status
+    /// then says how long the rebuild took, from the keystroke to the tree.
+    pub edited_at: Option<std::time::Instant>,
     pub status: String,
     pub keymap: Keymap,
     pub grid: GridAxes,
@@ -210,6 +213,7 @@ impl App {
             popup: None,
             explain: false,
             auto_rebuild: true,
+            edited_at: None,
             status: String::new(),
             keymap,
             grid,

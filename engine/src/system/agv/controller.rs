@@ -16,7 +16,7 @@ use super::params::GRAVITY;
 use super::threshold::Threshold;
 use super::vehicle::{Input, PSI, R, State, U, V, Vehicle, X, Y};
 
-mod lanes;
+pub(crate) mod lanes;
 
 /// The states of the finite state machine.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

@@ -32,8 +32,9 @@
 use std::cell::Cell as Slot;
 
 use super::Agv;
+use super::controller::lanes::DecisionLanes;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
-use super::lanes::Isa;
+use super::lanes::{F, Isa, LANES, M, take};
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
 use crate::map::footprint::{EditReach, Footprint, Span};
@@ -72,6 +73,16 @@ pub trait Observer {
     /// False where `saw` does nothing, so that the lanes skip building its arguments.
     const SEES: bool = true;
     fn saw(&self, agv: &Agv, state: &State, decision: &Decision);
+
+    /// `saw` of each lane of `shown`, in lane order.
+    #[inline(always)]
+    fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
+        for l in 0..LANES {
+            if shown[l] {
+                self.saw(agv, &take(x, l), &d.lane(l));
+            }
+        }
+    }
 }
 
 /// Shown nothing: the plain step.
@@ -117,6 +128,65 @@ impl Observer for Recorder {
         if d.mode == Mode::Following {
             let (a, b) = saturated_time_gaps(&agv.controller.params, u, c);
             f.spans[SATURATED_TIME_GAPS].join(&Span { lo: b, hi: a });
+        }
+        self.0.set(f);
+    }
+
+    /// `saw` of every lane of `shown` at once: the tests of `saw` lane by lane in plain loops
+    /// (which the compiler vectorises), each span's values gathered per lane and then joined,
+    /// which gives the footprint `saw` gives since joining is free of order (values are
+    /// finite, −0 read as +0). The force test is the lane's `pulls`, the same force
+    /// `commanded_force` gives (the lanes compute it with the same operations).
+    #[inline(always)]
+    fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
+        let mut f = self.0.get();
+        let (u, c) = (&x[U], &d.clearance);
+        let mut clearance = [Span::EMPTY; LANES];
+        let mut per_speed = [Span::EMPTY; LANES];
+        let mut irregular = [false; LANES];
+        for l in 0..LANES {
+            let (u, c) = (u[l], c[l]);
+            let regular = u.is_finite() & c.is_finite() & !(u < 0.0);
+            let seen = shown[l] & regular;
+            let v = c + 0.0;
+            clearance[l] = Span {
+                lo: if seen { v } else { f64::INFINITY },
+                hi: if seen { v } else { f64::NEG_INFINITY },
+            };
+            let moving = seen & (u > 0.0);
+            let q = c / u;
+            let tiny = (u < TINY) | ((q != 0.0) & (q.abs() < TINY));
+            let counted = moving & !tiny;
+            let q = q + 0.0;
+            per_speed[l] = Span {
+                lo: if counted { q } else { f64::INFINITY },
+                hi: if counted { q } else { f64::NEG_INFINITY },
+            };
+            irregular[l] = (shown[l] & !regular) | (moving & tiny);
+        }
+        for l in 0..LANES {
+            f.spans[CLEARANCE].join(&clearance[l]);
+            f.spans[CLEARANCE_PER_SPEED].join(&per_speed[l]);
+        }
+        for l in 0..LANES {
+            if !shown[l] {
+                continue;
+            }
+            let mode = d.mode(l);
+            f.marks |= mode_mark(mode);
+            if irregular[l] {
+                f.marks |= IRREGULAR;
+            }
+            if !d.pulls[l] {
+                f.marks |= BRAKING;
+            }
+            if !d.centred[l] {
+                f.marks |= STEERING;
+            }
+            if mode == Mode::Following {
+                let (a, b) = saturated_time_gaps(&agv.controller.params, u[l], c[l]);
+                f.spans[SATURATED_TIME_GAPS].join(&Span { lo: b, hi: a });
+            }
         }
         self.0.set(f);
     }

@@ -141,11 +141,7 @@ impl Agv {
     ) -> [F; 6] {
         let d = self.controller.decide_lanes(&self.vehicle, x, delivery);
         if O::SEES {
-            for l in 0..LANES {
-                if shown[l] {
-                    observer.saw(self, &take(x, l), &d.lane(l));
-                }
-            }
+            observer.saw_lanes(self, x, &d, shown);
         }
         self.vehicle.derivative_lanes(x, &d.input)
     }

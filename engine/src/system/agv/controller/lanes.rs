@@ -18,6 +18,10 @@ pub struct DecisionLanes {
     pub strong: M,
     pub light: M,
     pub within_range: M,
+    /// The feed-forward force is traction (`>= 0`); elsewhere a brake force was asked for.
+    pub pulls: M,
+    /// On the lane centre, heading straight: the lane keeper did not steer.
+    pub centred: M,
     pub input: InputLanes,
 }
 
@@ -25,15 +29,7 @@ impl DecisionLanes {
     /// Lane `l` as the scalar `decide` gives it.
     #[inline(always)]
     pub fn lane(&self, l: usize) -> Decision {
-        let mode = if self.strong[l] {
-            Mode::StrongBrake
-        } else if self.light[l] {
-            Mode::LightBrake
-        } else if self.within_range[l] {
-            Mode::Following
-        } else {
-            Mode::LaneTracking
-        };
+        let mode = self.mode(l);
         Decision {
             mode,
             clearance: self.clearance[l],
@@ -43,6 +39,20 @@ impl DecisionLanes {
                 traction: self.input.traction[l],
                 brake: self.input.brake[l],
             },
+        }
+    }
+
+    /// The mode of lane `l`, as `Controller::mode_at` gives it.
+    #[inline(always)]
+    pub fn mode(&self, l: usize) -> Mode {
+        if self.strong[l] {
+            Mode::StrongBrake
+        } else if self.light[l] {
+            Mode::LightBrake
+        } else if self.within_range[l] {
+            Mode::Following
+        } else {
+            Mode::LaneTracking
         }
     }
 }
@@ -97,6 +107,7 @@ impl Controller {
         // them where `f64::max`'s NaN handling made it branch lane by lane.
         let mut traction = [0.0; LANES];
         let mut brake = [0.0; LANES];
+        let mut pulls = [false; LANES];
         for l in 0..LANES {
             let u = u[l];
             let resistance = if u > 0.0 {
@@ -111,10 +122,10 @@ impl Controller {
             } else {
                 v.max_traction_force
             };
-            let pulls = force >= 0.0;
+            pulls[l] = force >= 0.0;
             let pulled = if force < limit { force } else { limit };
-            traction[l] = if pulls { pulled } else { 0.0 };
-            brake[l] = if pulls { 0.0 } else { -force * delivery };
+            traction[l] = if pulls[l] { pulled } else { 0.0 };
+            brake[l] = if pulls[l] { 0.0 } else { -force * delivery };
         }
         // The lane keeper, where a lane is off the lane centre or not heading straight.
         let mut centred = [false; LANES];
@@ -141,6 +152,8 @@ impl Controller {
             strong,
             light,
             within_range,
+            pulls,
+            centred,
             input: InputLanes {
                 steer,
                 traction,
