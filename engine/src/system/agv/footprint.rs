@@ -76,6 +76,7 @@ pub trait Observer {
 
     /// `saw` of each lane of `shown`, in lane order.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // lane `l` of several arrays at once
     fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
         for l in 0..LANES {
             if shown[l] {
@@ -138,6 +139,7 @@ impl Observer for Recorder {
     /// finite, −0 read as +0). The force test is the lane's `pulls`, the same force
     /// `commanded_force` gives (the lanes compute it with the same operations).
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // lane `l` of several arrays at once
     fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
         let mut f = self.0.get();
         let (u, c) = (&x[U], &d.clearance);
@@ -146,7 +148,7 @@ impl Observer for Recorder {
         let mut irregular = [false; LANES];
         for l in 0..LANES {
             let (u, c) = (u[l], c[l]);
-            let regular = u.is_finite() & c.is_finite() & !(u < 0.0);
+            let regular = u.is_finite() & c.is_finite() & (u >= 0.0);
             let seen = shown[l] & regular;
             let v = c + 0.0;
             clearance[l] = Span {
