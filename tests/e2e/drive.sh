@@ -26,7 +26,7 @@ drive_screen() { drive_tmux capture-pane -p -t "$drive_target" 2>/dev/null; }
 drive_start() { # drive_start COLUMNS ROWS COMMAND [ARGS...]: a fresh session running COMMAND
   local cols=$1 rows=$2
   shift 2
-  drive_tmux kill-session -t "$drive_target" 2>/dev/null
+  drive_tmux kill-session -t "$drive_target" 2>/dev/null || true # none yet
   drive_tmux -f /dev/null new-session -d -s "$drive_target" -x "$cols" -y "$rows" "$@" ||
     drive_fail "tmux could not start: $*"
   # Keep the pane (and its last screen) after the program exits, for the checks that follow.
