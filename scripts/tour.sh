@@ -12,7 +12,7 @@ mkdir -p "$out"
 
 capture() { drive_screen | sed -e 's/[[:space:]]*$//' > "$out/$1.txt"; echo "wrote docs/tour/$1.txt"; }
 
-drive_start 140 44 env NO_COLOR=1 "$bin"
+drive_start 170 44 env NO_COLOR=1 "$bin"
 drive_wait 'results current' 60
 capture 1-start
 # The first sequence of the tree, opened, with its detail.
