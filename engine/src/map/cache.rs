@@ -2,8 +2,8 @@
 //! determines `g`, and reused when the key matches, so that reopening a scenario or changing
 //! `ε`, `K` or a failure rate never waits for the simulator.
 //!
-//! A file is `MAGIC`, the format version, the full key text (compared, not just hashed), the
-//! payload's length, the payload, and the payload's SHA-256. A file that is stale, truncated or
+//! A file is framed as `sealed` frames it (magic, format version, the full key text, compared
+//! and not just hashed, the payload and its SHA-256). A file that is stale, truncated or
 //! corrupted is reported and rebuilt, never trusted. Writes are atomic. The key includes the
 //! identity of the running executable (its size and modification time), so a rebuilt ccmt,
 //! whose simulators may step differently, never reads a map an older build wrote.
@@ -13,13 +13,17 @@ use std::path::{Path, PathBuf};
 use sha2::{Digest, Sha256};
 
 use super::csr::{Csr, Reader};
+use super::sealed::{Format, Unsealed, seal, unseal};
 use super::{Map, MapIdentity, MapStats};
 use crate::bounded::BoundedReadError;
 use crate::space::RegionId;
 
-const MAGIC: &[u8; 8] = b"CCMTMAP\0";
 /// Bumped whenever the layout of a cache file changes.
 pub const FORMAT_VERSION: u32 = 1;
+const FORMAT: Format = Format {
+    magic: b"CCMTMAP\0",
+    version: FORMAT_VERSION,
+};
 
 /// Why a cache file was not used.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -113,15 +117,7 @@ fn payload(map: &Map) -> Vec<u8> {
 pub fn save(dir: &Path, identity: &MapIdentity, map: &Map) -> std::io::Result<PathBuf> {
     std::fs::create_dir_all(dir)?;
     let key = key(identity);
-    let body = payload(map);
-    let mut file = Vec::with_capacity(body.len() + key.len() + 64);
-    file.extend(MAGIC);
-    file.extend(FORMAT_VERSION.to_le_bytes());
-    file.extend((key.len() as u64).to_le_bytes());
-    file.extend(key.as_bytes());
-    file.extend((body.len() as u64).to_le_bytes());
-    file.extend(&body);
-    file.extend(Sha256::digest(&body));
+    let file = seal(FORMAT, &key, &payload(map));
     let target = path(dir, &key);
     crate::fsutil::replace_atomic(&target, &file)?;
     Ok(target)
@@ -157,30 +153,17 @@ pub fn load(dir: &Path, identity: &MapIdentity) -> Result<Map, CacheMiss> {
         Err(e) => return Err(CacheMiss::Unreadable(file, e.to_string())),
     };
     let corrupt = |why: &'static str| CacheMiss::Corrupt(file.clone(), why);
-    let mut r = Reader::new(&bytes);
-    if r.take(8) != Some(MAGIC.as_slice()) {
-        return Err(corrupt("not a ccmt map file"));
-    }
-    let version = r.u32().ok_or_else(|| corrupt("truncated header"))?;
-    if version != FORMAT_VERSION {
-        return Err(CacheMiss::OtherVersion(file, version));
-    }
-    let key_len = r.u64().ok_or_else(|| corrupt("truncated header"))? as usize;
-    let stored_key = r.take(key_len).ok_or_else(|| corrupt("truncated key"))?;
-    if stored_key != key.as_bytes() {
-        return Err(CacheMiss::Stale(file));
-    }
-    let body_len = r.u64().ok_or_else(|| corrupt("truncated header"))? as usize;
-    let body = r
-        .take(body_len)
-        .ok_or_else(|| corrupt("truncated payload"))?;
-    let digest = r.take(32).ok_or_else(|| corrupt("truncated checksum"))?;
-    if !r.is_empty() {
-        return Err(corrupt("bytes after the checksum"));
-    }
-    if Sha256::digest(body).as_slice() != digest {
-        return Err(corrupt("checksum mismatch"));
-    }
+    let body = unseal(FORMAT, &key, &bytes).map_err(|why| match why {
+        Unsealed::NotOurs => corrupt("not a ccmt map file"),
+        Unsealed::OtherVersion(version) => CacheMiss::OtherVersion(file.clone(), version),
+        Unsealed::OtherKey => CacheMiss::Stale(file.clone()),
+        Unsealed::TruncatedHeader => corrupt("truncated header"),
+        Unsealed::TruncatedKey => corrupt("truncated key"),
+        Unsealed::TruncatedPayload => corrupt("truncated payload"),
+        Unsealed::TruncatedChecksum => corrupt("truncated checksum"),
+        Unsealed::TrailingBytes => corrupt("bytes after the checksum"),
+        Unsealed::ChecksumMismatch => corrupt("checksum mismatch"),
+    })?;
     decode(body, identity).ok_or_else(|| corrupt("inconsistent payload"))
 }
 

@@ -2,26 +2,28 @@
 //! same key (the executable's identity and the map's), so that reopening a scenario keeps
 //! the first edit incremental.
 //!
-//! A file is `MAGIC`, the format version, the full key text, the payload's length, the
-//! payload (the cell count, then per cell its region, configuration, marks and spans) and its
-//! SHA-256. It is checked before it is trusted: key, checksum, and every cell a simulated cell
+//! A file is framed as `sealed` frames it (magic, format version, key text, payload, SHA-256);
+//! the payload is the cell count, then per cell its region, configuration, marks and spans.
+//! It is checked before it is trusted: key, checksum, and every cell a simulated cell
 //! of the map it is read with, once. A file that fails a check is ignored (the map is used
 //! without footprints: the next edit re-simulates every cell), never half-used.
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use sha2::{Digest, Sha256};
-
 use super::cache;
 use super::csr::Reader;
 use super::footprint::{Footprint, MapTrace, SPANS, Span};
+use super::sealed::{Format, Unsealed, seal, unseal};
 use super::{Map, MapIdentity};
 use crate::space::{Cell, ConfigId, RegionId};
 
-const MAGIC: &[u8; 8] = b"CCMTFPT\0";
 /// Bumped whenever the layout of a footprint file, or what a system records in it, changes.
 pub const FORMAT_VERSION: u32 = 1;
+const FORMAT: Format = Format {
+    magic: b"CCMTFPT\0",
+    version: FORMAT_VERSION,
+};
 
 /// Bytes one cell takes in the payload.
 const CELL_BYTES: usize = 8 + 4 + 8 + SPANS * 16;
@@ -47,14 +49,7 @@ pub fn save(dir: &Path, identity: &MapIdentity, trace: &MapTrace) -> std::io::Re
             body.extend(s.hi.to_le_bytes());
         }
     }
-    let mut file = Vec::with_capacity(body.len() + key.len() + 64);
-    file.extend(MAGIC);
-    file.extend(FORMAT_VERSION.to_le_bytes());
-    file.extend((key.len() as u64).to_le_bytes());
-    file.extend(key.as_bytes());
-    file.extend((body.len() as u64).to_le_bytes());
-    file.extend(&body);
-    file.extend(Sha256::digest(&body));
+    let file = seal(FORMAT, &key, &body);
     let target = path(dir, &key);
     crate::fsutil::write_atomic(&target, &file)?;
     Ok(target)
@@ -88,28 +83,18 @@ pub fn load(
         Err(_) => return Err(bad("unreadable")),
     }
     let bytes = std::fs::read(&file).map_err(|_| bad("unreadable"))?;
-    let mut r = Reader::new(&bytes);
-    if r.take(8) != Some(MAGIC.as_slice()) {
-        return Err(bad("not a ccmt footprint file"));
-    }
-    if r.u32() != Some(FORMAT_VERSION) {
-        return Err(bad("another format version"));
-    }
-    let key_len = usize::try_from(r.u64().ok_or_else(|| bad("truncated header"))?)
-        .map_err(|_| bad("truncated header"))?;
-    if r.take(key_len) != Some(key.as_bytes()) {
-        return Err(bad("written for other inputs"));
-    }
-    let body_len = usize::try_from(r.u64().ok_or_else(|| bad("truncated header"))?)
-        .map_err(|_| bad("truncated header"))?;
-    let body = r.take(body_len).ok_or_else(|| bad("truncated payload"))?;
-    let digest = r.take(32).ok_or_else(|| bad("truncated checksum"))?;
-    if !r.is_empty() {
-        return Err(bad("bytes after the checksum"));
-    }
-    if Sha256::digest(body).as_slice() != digest {
-        return Err(bad("checksum mismatch"));
-    }
+    let body = unseal(FORMAT, &key, &bytes).map_err(|why| {
+        bad(match why {
+            Unsealed::NotOurs => "not a ccmt footprint file",
+            Unsealed::OtherVersion(_) => "another format version",
+            Unsealed::TruncatedKey | Unsealed::OtherKey => "written for other inputs",
+            Unsealed::TruncatedHeader => "truncated header",
+            Unsealed::TruncatedPayload => "truncated payload",
+            Unsealed::TruncatedChecksum => "truncated checksum",
+            Unsealed::TrailingBytes => "bytes after the checksum",
+            Unsealed::ChecksumMismatch => "checksum mismatch",
+        })
+    })?;
     decode(body, map).ok_or_else(|| bad("inconsistent with its map"))
 }
 

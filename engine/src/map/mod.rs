@@ -14,6 +14,7 @@ pub mod identity;
 pub mod incremental;
 pub mod merge;
 pub mod quadrature;
+pub mod sealed;
 pub mod sell;
 pub mod shard;
 pub mod shard_file;
