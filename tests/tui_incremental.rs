@@ -134,10 +134,19 @@ fn a_time_gap_edit_rebuilds_only_the_cells_it_reaches() {
     settle(&mut app, &rx);
     let (first, all) = check_current(&app);
     assert_eq!(first, all, "the first map is built whole");
+    assert!(!app.status.contains("after the edit"), "{}", app.status);
 
     edit(&mut app, &rx, "time_gap", "2.0");
     let (simulated, all) = check_current(&app);
     assert!(0 < simulated && simulated < all, "{simulated} of {all}");
+    // The status says how long the edit took to reach a current tree.
+    let took = app
+        .status
+        .split(" · current ")
+        .nth(1)
+        .and_then(|rest| rest.strip_suffix(" s after the edit"))
+        .and_then(|s| s.parse::<f64>().ok());
+    assert!(took.is_some_and(|s| s >= 0.0), "{}", app.status);
 
     // Reopened, the explorer reads the map and its footprints from the cache: the next edit
     // is incremental too.
