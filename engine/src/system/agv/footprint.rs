@@ -34,7 +34,7 @@ use std::cell::Cell as Slot;
 use super::Agv;
 use super::controller::lanes::DecisionLanes;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
-use super::lanes::{F, Isa, LANES, M, take};
+use super::lanes::{F, Isa, LANES, M, any, lanes, take};
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
 use crate::map::footprint::{EditReach, Footprint, Span};
@@ -134,60 +134,75 @@ impl Observer for Recorder {
     }
 
     /// `saw` of every lane of `shown` at once: the tests of `saw` lane by lane in plain loops
-    /// (which the compiler vectorises), each span's values gathered per lane and then joined,
-    /// which gives the footprint `saw` gives since joining is free of order (values are
-    /// finite, −0 read as +0). The force test is the lane's `pulls`, the same force
-    /// `commanded_force` gives (the lanes compute it with the same operations).
+    /// without branches (which the compiler vectorises), each span's lane values reduced
+    /// pairwise and then joined, and the marks or-ed as masks, which gives the footprint
+    /// `saw` gives since joining is free of order (values are finite, −0 read as +0). The
+    /// force test is the lane's `pulls`, the same force `commanded_force` gives (the lanes
+    /// compute it with the same operations).
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // lane `l` of several arrays at once
     fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
-        let mut f = self.0.get();
         let (u, c) = (&x[U], &d.clearance);
-        let mut clearance = [Span::EMPTY; LANES];
-        let mut per_speed = [Span::EMPTY; LANES];
-        let mut irregular = [false; LANES];
+        let mut clearance_lo = [f64::INFINITY; LANES];
+        let mut clearance_hi = [f64::NEG_INFINITY; LANES];
+        let mut per_speed_lo = [f64::INFINITY; LANES];
+        let mut per_speed_hi = [f64::NEG_INFINITY; LANES];
+        let mut marks = [0u64; LANES];
+        let mode_marks = Mode::ALL.map(mode_mark);
+        let [tracking, following, light, strong] = mode_marks;
         for l in 0..LANES {
             let (u, c) = (u[l], c[l]);
             let regular = u.is_finite() & c.is_finite() & (u >= 0.0);
             let seen = shown[l] & regular;
             let v = c + 0.0;
-            clearance[l] = Span {
-                lo: if seen { v } else { f64::INFINITY },
-                hi: if seen { v } else { f64::NEG_INFINITY },
-            };
+            clearance_lo[l] = if seen { v } else { f64::INFINITY };
+            clearance_hi[l] = if seen { v } else { f64::NEG_INFINITY };
             let moving = seen & (u > 0.0);
             let q = c / u;
             let tiny = (u < TINY) | ((q != 0.0) & (q.abs() < TINY));
             let counted = moving & !tiny;
             let q = q + 0.0;
-            per_speed[l] = Span {
-                lo: if counted { q } else { f64::INFINITY },
-                hi: if counted { q } else { f64::NEG_INFINITY },
+            per_speed_lo[l] = if counted { q } else { f64::INFINITY };
+            per_speed_hi[l] = if counted { q } else { f64::NEG_INFINITY };
+            let irregular = !regular | (moving & tiny);
+            let mode = if d.strong[l] {
+                strong
+            } else if d.light[l] {
+                light
+            } else if d.within_range[l] {
+                following
+            } else {
+                tracking
             };
-            irregular[l] = (shown[l] & !regular) | (moving & tiny);
+            let lane = mode
+                | if irregular { IRREGULAR } else { 0 }
+                | if d.pulls[l] { 0 } else { BRAKING }
+                | if d.centred[l] { 0 } else { STEERING };
+            marks[l] = if shown[l] { lane } else { 0 };
         }
-        for l in 0..LANES {
-            f.spans[CLEARANCE].join(&clearance[l]);
-            f.spans[CLEARANCE_PER_SPEED].join(&per_speed[l]);
-        }
-        for l in 0..LANES {
-            if !shown[l] {
-                continue;
-            }
-            let mode = d.mode(l);
-            f.marks |= mode_mark(mode);
-            if irregular[l] {
-                f.marks |= IRREGULAR;
-            }
-            if !d.pulls[l] {
-                f.marks |= BRAKING;
-            }
-            if !d.centred[l] {
-                f.marks |= STEERING;
-            }
-            if mode == Mode::Following {
-                let (a, b) = saturated_time_gaps(&agv.controller.params, u[l], c[l]);
-                f.spans[SATURATED_TIME_GAPS].join(&Span { lo: b, hi: a });
+        // Comparisons rather than `f64::min`: no NaN can be among these values.
+        const _: () = assert!(LANES == 4, "the reductions below take four lanes");
+        let lower = |a: f64, b: f64| if a < b { a } else { b };
+        let upper = |a: f64, b: f64| if a > b { a } else { b };
+        let least = |v: [f64; LANES]| lower(lower(v[0], v[1]), lower(v[2], v[3]));
+        let most = |v: [f64; LANES]| upper(upper(v[0], v[1]), upper(v[2], v[3]));
+        let mut f = self.0.get();
+        f.marks |= (marks[0] | marks[1]) | (marks[2] | marks[3]);
+        f.spans[CLEARANCE].join(&Span {
+            lo: least(clearance_lo),
+            hi: most(clearance_hi),
+        });
+        f.spans[CLEARANCE_PER_SPEED].join(&Span {
+            lo: least(per_speed_lo),
+            hi: most(per_speed_hi),
+        });
+        let follows: M = lanes(|l| shown[l] & !d.strong[l] & !d.light[l] & d.within_range[l]);
+        if any(follows) {
+            for l in 0..LANES {
+                if follows[l] {
+                    let (a, b) = saturated_time_gaps(&agv.controller.params, u[l], c[l]);
+                    f.spans[SATURATED_TIME_GAPS].join(&Span { lo: b, hi: a });
+                }
             }
         }
         self.0.set(f);
