@@ -13,6 +13,14 @@ drive_target=main
 
 drive_tmux() { tmux -L "$drive_socket" "$@"; }
 
+# Whole seconds on a clock that only goes forward (/proc/uptime; bash's SECONDS and `date`
+# follow the wall clock, which a virtual machine may step by seconds at a time, and a wait's
+# deadline then passes early).
+drive_now() {
+  local up
+  if read -r up _ 2>/dev/null </proc/uptime; then echo "${up%.*}"; else echo "$SECONDS"; fi
+}
+
 drive_fail() { # drive_fail MESSAGE: prints the message and the screen, then exits 1
   echo "drive: FAIL: $*" >&2
   echo "--- screen ---" >&2
@@ -35,18 +43,18 @@ drive_start() { # drive_start COLUMNS ROWS COMMAND [ARGS...]: a fresh session ru
 
 drive_wait() { # drive_wait REGEX [SECONDS]: until an extended regex matches the screen
   local pattern=$1 limit=${2:-10}
-  local deadline=$((SECONDS + limit))
+  local deadline=$(($(drive_now) + limit))
   until drive_screen | grep -Eq -- "$pattern"; do
-    ((SECONDS < deadline)) || drive_fail "no match for /$pattern/ within $limit s"
+    (($(drive_now) < deadline)) || drive_fail "no match for /$pattern/ within $limit s"
     sleep 0.1
   done
 }
 
 drive_absent() { # drive_absent REGEX [SECONDS]: until the regex no longer matches the screen
   local pattern=$1 limit=${2:-10}
-  local deadline=$((SECONDS + limit))
+  local deadline=$(($(drive_now) + limit))
   while drive_screen | grep -Eq -- "$pattern"; do
-    ((SECONDS < deadline)) || drive_fail "/$pattern/ still on the screen after $limit s"
+    (($(drive_now) < deadline)) || drive_fail "/$pattern/ still on the screen after $limit s"
     sleep 0.1
   done
 }

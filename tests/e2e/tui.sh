@@ -21,9 +21,9 @@ start() { # start ARGS...: ccmt ARGS in a 120x40 terminal
   drive_start 120 40 sh -c '"$0" "$@"; echo $? > "$CCMT_STATUS_FILE"; sleep 30' "$bin" "$@"
 }
 exit_status() { # exit_status SECONDS: prints the status once ccmt has exited
-  local deadline=$(( $(date +%s) + $1 ))
+  local deadline=$(( $(drive_now) + $1 ))
   until [ -s "$status_file" ]; do
-    (( $(date +%s) < deadline )) || drive_fail "ccmt still running after $1 s"
+    (( $(drive_now) < deadline )) || drive_fail "ccmt still running after $1 s"
     sleep 0.1
   done
   cat "$status_file"

@@ -146,6 +146,9 @@ usage() {
 # ---------------------------------------------------------------- helpers
 
 now() { date +%s.%N; }
+# Whole seconds on a clock that only goes forward, for deadlines (bash's SECONDS follows the
+# wall clock, which a virtual machine may step).
+mono() { local up; read -r up _ </proc/uptime; echo "${up%.*}"; }
 elapsed() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
 
 # Absolute, physical path of directory $1 (which must exist).
@@ -222,14 +225,14 @@ launch() {
     (cd "$RUN_DIR" && exec setsid "$@" </dev/null >"$LOG_DIR/$name.stdout" 2>&1) &
     pid=$!
     echo "$pid" >"$RUN_DIR/$name.pid"
-    deadline=$((SECONDS + 10))
+    deadline=$(( $(mono) + 10 ))
     until pid_is "$pid" "$name"; do
         # Our own child: once it exits it stays a zombie until waited for.
         if ! pid_alive "$pid"; then
             show_log "$name"
             die "$name exited at once (logs above; cluster dir $D)"
         fi
-        ((SECONDS < deadline)) || die "$name did not start within 10s (pid $pid)"
+        (( $(mono) < deadline )) || die "$name did not start within 10s (pid $pid)"
         sleep 0.02
     done
 }
@@ -247,10 +250,10 @@ require_running() {
 # daemon $1 dies; $3 says what is awaited, for the error message.
 wait_for() {
     local name=$1 timeout=$2 what=$3; shift 3
-    local deadline=$((SECONDS + timeout))
+    local deadline=$(( $(mono) + timeout ))
     until "$@" >/dev/null 2>&1; do
         require_running "$name"
-        if ((SECONDS >= deadline)); then
+        if (( $(mono) >= deadline )); then
             show_log "$name"
             die "$name: timed out after ${timeout}s waiting for $what (logs above; cluster dir $D)"
         fi
@@ -450,14 +453,14 @@ cmd_wait() {
     local jobid=$2 timeout=${3:-120} deadline records
     layout "$(abspath "$1")"
     export SLURM_CONF=$CONF
-    deadline=$((SECONDS + timeout))
+    deadline=$(( $(mono) + timeout ))
     while :; do
         if records=$(job_records "$jobid"); then
             [[ -n $records ]] && ! grep -qvE " ($FINAL_STATES) " <<<"$records" && break
         elif [[ $records == *"Invalid job id"* ]]; then
             die "job $jobid is unknown to slurmctld (never submitted, or purged after MinJobAge)"
         fi
-        if ((SECONDS >= deadline)); then
+        if (( $(mono) >= deadline )); then
             die "job $jobid not finished after ${timeout}s: ${records//$'\n'/, }"
         fi
         sleep 0.5
@@ -516,9 +519,9 @@ stop_daemon() {
     [[ -n $pids ]] || return 0
     tree=$(tree_with_comm $pids)
     kill -TERM $pids 2>/dev/null || true
-    deadline=$((SECONDS + STOP_TIMEOUT))
+    deadline=$(( $(mono) + STOP_TIMEOUT ))
     while [[ -n $(daemon_pids "$name") ]]; do
-        if ((SECONDS >= deadline)); then
+        if (( $(mono) >= deadline )); then
             log "$name did not stop within ${STOP_TIMEOUT}s; sending SIGKILL"
             kill -KILL $(daemon_pids "$name") 2>/dev/null || true
             sleep 0.5
@@ -564,8 +567,8 @@ cmd_stop() {
     if [[ -n $(daemon_pids slurmctld) && -r $CONF ]] &&
         [[ -n $(timeout 10 squeue -h -o %i 2>/dev/null) ]]; then
         timeout 10 scancel --partition=test 2>/dev/null || true
-        deadline=$((SECONDS + 10))
-        while [[ -n $(daemon_pids slurmd) ]] && ((SECONDS < deadline)) &&
+        deadline=$(( $(mono) + 10 ))
+        while [[ -n $(daemon_pids slurmd) ]] && (( $(mono) < deadline )) &&
             [[ -n $(timeout 10 squeue -h -o %i 2>/dev/null) ]]; do
             sleep 0.3
         done
