@@ -13,7 +13,7 @@ use toml_edit::{DocumentMut, Item, Value};
 
 use ccmt_engine::model::Model;
 use ccmt_engine::scenario::source::{KeyPath, Segment};
-use ccmt_engine::scenario::{self, ScenarioError};
+use ccmt_engine::scenario::{self, ParsedScenario, ScenarioError};
 
 /// What a file looked like when it was read or written, to notice changes made by others.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -100,6 +100,12 @@ impl ScenarioDocument {
     /// The model of the current text.
     pub fn model(&self) -> Result<Model, ScenarioError> {
         model_of(&self.origin, &self.base_dir, &self.text())
+    }
+
+    /// The document as the scenario reader reads it (for the jobs that start from the
+    /// scenario's text rather than its model: confirmation, refinement).
+    pub fn parsed(&self) -> Result<ParsedScenario, ScenarioError> {
+        scenario::parse(&self.origin, &self.text(), &self.base_dir)
     }
 
     /// The model the document would have with one value replaced, without changing it.

@@ -197,11 +197,7 @@ impl App {
             self.status = "every visible sequence has its verdict".into();
             return;
         }
-        let parsed = match ccmt_engine::scenario::parse(
-            &self.document.origin,
-            &self.document.text(),
-            &self.document.base_dir,
-        ) {
+        let parsed = match self.document.parsed() {
             Ok(p) => p,
             Err(e) => {
                 self.status = format!("cannot confirm: {}", e.message);
@@ -271,11 +267,7 @@ impl App {
 
     /// Starts refinement rounds of the scenario as edited.
     pub fn start_refine(&mut self) {
-        let parsed = match ccmt_engine::scenario::parse(
-            &self.document.origin,
-            &self.document.text(),
-            &self.document.base_dir,
-        ) {
+        let parsed = match self.document.parsed() {
             Ok(p) => p,
             Err(e) => {
                 self.status = format!("cannot refine: {}", e.message);
