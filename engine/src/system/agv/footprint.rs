@@ -34,7 +34,7 @@ use std::cell::Cell as Slot;
 use super::Agv;
 use super::controller::lanes::DecisionLanes;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
-use super::lanes::{F, Isa, LANES, M, any, lanes, take};
+use super::lanes::{F, Isa, LANES, M, any, lanes};
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
 use crate::map::footprint::{EditReach, Footprint, Span};
@@ -74,16 +74,8 @@ pub trait Observer {
     const SEES: bool = true;
     fn saw(&self, agv: &Agv, state: &State, decision: &Decision);
 
-    /// `saw` of each lane of `shown`, in lane order.
-    #[inline(always)]
-    #[allow(clippy::needless_range_loop)] // lane `l` of several arrays at once
-    fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M) {
-        for l in 0..LANES {
-            if shown[l] {
-                self.saw(agv, &take(x, l), &d.lane(l));
-            }
-        }
-    }
+    /// `saw` of each lane of `shown`, the same footprint as lane by lane.
+    fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M);
 }
 
 /// Shown nothing: the plain step.
@@ -93,6 +85,8 @@ impl Observer for Unobserved {
     const SEES: bool = false;
     #[inline(always)]
     fn saw(&self, _: &Agv, _: &State, _: &Decision) {}
+    #[inline(always)]
+    fn saw_lanes(&self, _: &Agv, _: &[F; 6], _: &DecisionLanes, _: M) {}
 }
 
 /// Records a footprint.

@@ -12,7 +12,7 @@
 
 use super::Agv;
 use super::footprint::{Observer, Unobserved};
-use super::vehicle::{R, State, U, V};
+use super::vehicle::{R, U, V};
 use crate::system::SampleBatch;
 
 /// Points advanced together.
@@ -39,7 +39,8 @@ impl Isa {
         Isa::Baseline
     }
 
-    /// Every instruction set this CPU runs (for the tests).
+    /// Every instruction set this CPU runs.
+    #[cfg(test)]
     pub fn available() -> Vec<Self> {
         let mut all = vec![Isa::Baseline];
         if Self::detect() != Isa::Baseline {
@@ -203,27 +204,6 @@ impl Agv {
         (count as u32, duration / count)
     }
 
-    /// `advance` of each lane whose flag in `live` is set (the others are left as they are),
-    /// all lanes over the same duration.
-    pub fn advance_lanes(
-        &self,
-        isa: Isa,
-        x: &mut [F; 6],
-        duration: f64,
-        delivery: f64,
-        mut live: M,
-    ) {
-        let (count, h) = self.substeps(duration);
-        for _ in 0..count {
-            if !any(live) {
-                break;
-            }
-            self.rk4_step_lanes(isa, x, h, delivery, live, &Unobserved);
-            let held = self.held_lanes(isa, x, delivery, live, &Unobserved);
-            live = lanes(|l| live[l] && !held[l]);
-        }
-    }
-
     /// `System::step_batch`: every point of the batch advanced by `dt` in lanes.
     pub fn step_batch_lanes(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
         self.step_batch_lanes_observed(Isa::detect(), dt, batch, components, &Unobserved);
@@ -294,23 +274,11 @@ impl Agv {
     }
 }
 
-/// A scalar state as lane `l` of `x`.
-pub fn put(x: &mut [F; 6], l: usize, s: &State) {
-    for i in 0..6 {
-        x[i][l] = s[i];
-    }
-}
-
-/// Lane `l` of `x` as a scalar state.
-pub fn take(x: &[F; 6], l: usize) -> State {
-    std::array::from_fn(|i| x[i][l])
-}
-
 #[cfg(test)]
 mod tests {
     use super::super::controller::ControllerParams;
     use super::super::params::VehicleParams;
-    use super::super::vehicle::{PSI, X, Y};
+    use super::super::vehicle::{PSI, State, X, Y};
     use super::super::{BrakeModel, DEFAULT_STEP};
     use super::*;
     use crate::system::step_each;
@@ -339,35 +307,28 @@ mod tests {
         }
     }
 
-    /// Each lane of `advance_lanes` against `advance` on the same state, bit for bit, with
-    /// every instruction set the CPU runs.
-    fn assert_lanes_match(agv: &Agv, states: &[State; LANES], dt: f64, delivery: f64) {
+    /// The four states as one batch through the lanes against `advance` on each, bit for bit,
+    /// with every instruction set the CPU runs, in brake state `component`.
+    fn assert_lanes_match(agv: &Agv, states: &[State; LANES], dt: f64, component: u32) {
+        let delivery = agv.brake.delivery(&[component]);
         for isa in Isa::available() {
-            assert_lanes_match_with(isa, agv, states, dt, delivery);
-        }
-    }
-
-    fn assert_lanes_match_with(
-        isa: Isa,
-        agv: &Agv,
-        states: &[State; LANES],
-        dt: f64,
-        delivery: f64,
-    ) {
-        let mut x = [[0.0; LANES]; 6];
-        for (l, s) in states.iter().enumerate() {
-            put(&mut x, l, s);
-        }
-        agv.advance_lanes(isa, &mut x, dt, delivery, [true; LANES]);
-        for (l, s) in states.iter().enumerate() {
-            let mut scalar = *s;
-            agv.advance(&mut scalar, dt, delivery);
-            let batched = take(&x, l);
-            assert_eq!(
-                scalar.map(f64::to_bits),
-                batched.map(f64::to_bits),
-                "{isa:?} lane {l} from {s:?}: scalar {scalar:?}, lanes {batched:?}"
-            );
+            let mut batch = SampleBatch::new(6, 0, LANES);
+            for (l, s) in states.iter().enumerate() {
+                for (k, &d) in agv.order.iter().enumerate() {
+                    batch.set(d, l, s[k]);
+                }
+            }
+            agv.step_batch_lanes_observed(isa, dt, &mut batch, &[component], &Unobserved);
+            for (l, s) in states.iter().enumerate() {
+                let mut scalar = *s;
+                agv.advance(&mut scalar, dt, delivery);
+                let batched: State = std::array::from_fn(|k| batch.get(agv.order[k], l));
+                assert_eq!(
+                    scalar.map(f64::to_bits),
+                    batched.map(f64::to_bits),
+                    "{isa:?} lane {l} from {s:?}: scalar {scalar:?}, lanes {batched:?}"
+                );
+            }
         }
     }
 
@@ -398,8 +359,7 @@ mod tests {
                     }
                     s
                 });
-                let delivery = [1.0, 0.5, 0.25, 0.0][round % 4];
-                assert_lanes_match(&agv, &states, 2.0 / 3.0, delivery);
+                assert_lanes_match(&agv, &states, 2.0 / 3.0, (round % 4) as u32);
             }
         }
     }
@@ -430,14 +390,14 @@ mod tests {
             "{before:?} -> {after_modes:?}"
         );
         assert!(before[0] != before[1] && before[1] != before[2]);
-        assert_lanes_match(&agv, &states, 2.0 / 3.0, 1.0);
+        assert_lanes_match(&agv, &states, 2.0 / 3.0, 0);
 
         // Strong braking from different low speeds: the lanes stop after different numbers of
         // RK4 steps (one is at rest from the start).
         let slow: [State; LANES] =
             [0.4, 1.5, 3.0, 0.0].map(|u| [u, 0.0, 0.0, p.target_x - 3.0, 0.0, 0.0]);
-        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 1.0);
-        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 0.25);
+        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 0);
+        assert_lanes_match(&agv, &slow, 2.0 / 3.0, 2);
         let mut stops = slow;
         for s in &mut stops {
             agv.advance(s, 2.0 / 3.0, 1.0);

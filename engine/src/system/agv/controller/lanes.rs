@@ -7,8 +7,8 @@ use super::super::lanes::{F, LANES, M, clamp, lanes};
 use super::super::params::GRAVITY;
 use super::super::threshold::Threshold;
 use super::super::vehicle::lanes::InputLanes;
-use super::super::vehicle::{Input, PSI, R, U, V, Vehicle, X, Y};
-use super::{Controller, Decision, Mode};
+use super::super::vehicle::{PSI, R, U, V, Vehicle, X, Y};
+use super::Controller;
 
 /// `Decision` per lane.
 #[derive(Debug, Clone, Copy)]
@@ -23,38 +23,6 @@ pub struct DecisionLanes {
     /// On the lane centre, heading straight: the lane keeper did not steer.
     pub centred: M,
     pub input: InputLanes,
-}
-
-impl DecisionLanes {
-    /// Lane `l` as the scalar `decide` gives it.
-    #[inline(always)]
-    pub fn lane(&self, l: usize) -> Decision {
-        let mode = self.mode(l);
-        Decision {
-            mode,
-            clearance: self.clearance[l],
-            accel: self.accel[l],
-            input: Input {
-                steer: self.input.steer[l],
-                traction: self.input.traction[l],
-                brake: self.input.brake[l],
-            },
-        }
-    }
-
-    /// The mode of lane `l`, as `Controller::mode_at` gives it.
-    #[inline(always)]
-    pub fn mode(&self, l: usize) -> Mode {
-        if self.strong[l] {
-            Mode::StrongBrake
-        } else if self.light[l] {
-            Mode::LightBrake
-        } else if self.within_range[l] {
-            Mode::Following
-        } else {
-            Mode::LaneTracking
-        }
-    }
 }
 
 impl Controller {
