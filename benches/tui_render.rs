@@ -7,9 +7,9 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use ccmt::tui::app::{App, AppEvent};
-use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt::tui::render::{self, Theme};
+use ccmt_engine::scenario::ScenarioDocument;
 use criterion::{Criterion, criterion_group, criterion_main};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;

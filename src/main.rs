@@ -32,6 +32,6 @@ fn dispatch(cli: Cli) -> Result<(), ExitError> {
             }
             ccmt::tui::run(scenario.as_deref(), keymap.as_deref(), globals.cache)
         }
-        Some(command) => ccmt::cli::run(command, &globals, cli.threads),
+        Some(Command::Headless(command)) => ccmt::cli::run(command, &globals, cli.threads),
     }
 }

@@ -10,6 +10,7 @@ use ccmt_engine::bpa::{self, Arena, BpaParams, Node, ROOT, Tree};
 use ccmt_engine::map::Extent;
 use ccmt_engine::markov::Chain;
 use ccmt_engine::synthetic::{SyntheticChain, SyntheticSpec};
+use ccmt_engine::truncation::Truncation;
 use common::random::*;
 use proptest::prelude::*;
 
@@ -17,7 +18,7 @@ use proptest::prelude::*;
 /// predecessor visited, the kept ones sorted by decreasing path probability then state.
 /// Returns the nodes, the number of edges visited and of candidates pruned.
 fn plain_search(chain: &Chain<'_>, p: BpaParams) -> (Vec<Node>, u64, u64) {
-    let keep = |x: f64| x > 0.0 && x >= p.truncation;
+    let keep = |x: f64| p.truncation.keeps(x);
     let key = |n: &Node| (std::cmp::Reverse(n.path_probability.to_bits()), n.state);
     let node = |state: usize, parent: u32, step: f64, path: f64| Node {
         state: state as u32,
@@ -116,6 +117,7 @@ proptest! {
         let b = build(&spec, Extent::Full);
         let map = b.setup.build();
         let chain = Chain::new(&map, &b.setup.transitions, &b.setup.top_events).unwrap();
+        let truncation = if truncation == 0.0 { Truncation::NONE } else { Truncation::by_path(truncation).unwrap() };
         let p = BpaParams { event: 0, depth: spec.depth + 2, truncation, node_cap: cap };
         let tree = bpa::search(&chain, p, None);
         assert_same(&chain, &tree, p)?;
@@ -131,6 +133,7 @@ proptest! {
         let spec = SyntheticSpec { states: 3000, per_row: 6, band: 40, event_every: 97, seed, shuffle: seed % 2 == 0 };
         let synthetic = SyntheticChain::generate(spec).unwrap();
         let chain = synthetic.chain().unwrap();
+        let truncation = if truncation == 0.0 { Truncation::NONE } else { Truncation::by_path(truncation).unwrap() };
         let p = BpaParams { event: 0, depth, truncation, node_cap: 2_000_000 };
         let tree = bpa::search(&chain, p, None);
         prop_assert!(tree.is_complete());
@@ -154,12 +157,12 @@ fn a_recycled_arena_gives_the_fresh_tree() {
     let deep = BpaParams {
         event: 0,
         depth: 4,
-        truncation: 1e-12,
+        truncation: Truncation::by_path(1e-12).unwrap(),
         node_cap: 10_000_000,
     };
     let shallow = BpaParams {
         depth: 3,
-        truncation: 1e-6,
+        truncation: Truncation::by_path(1e-6).unwrap(),
         ..deep
     };
     let mut arena = Arena::default();

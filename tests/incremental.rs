@@ -9,8 +9,9 @@ use std::path::Path;
 use std::sync::Arc;
 
 use ccmt_engine::map::footprint_cache;
-use ccmt_engine::map::incremental::{Before, RebuildCounts, build_traced, load_or_rebuild};
+use ccmt_engine::map::incremental::{Before, RebuildCounts, build_traced};
 use ccmt_engine::map::{BuildControl, Map, MapIdentity, MapOrigin, build_map};
+use ccmt_engine::map::{LoadedMap, MapSource, load_or_build};
 use ccmt_engine::model::Model;
 use ccmt_engine::scenario;
 use proptest::prelude::*;
@@ -429,16 +430,24 @@ fn footprints_are_cached_beside_the_map_and_checked() {
     let request = before.map_request();
     let control = BuildControl::default();
     let load = || {
-        load_or_rebuild(
+        let LoadedMap {
+            map,
+            origin,
+            counts,
+        } = load_or_build(
             &request,
             &identity,
             &before.system,
-            Some(dir.path()),
-            None,
+            &MapSource {
+                cache: Some(dir.path()),
+                before: None,
+                footprints: true,
+            },
             &control,
             &mut |_| {},
         )
-        .unwrap()
+        .unwrap();
+        (map, origin, counts)
     };
     let (built, origin, _) = load();
     assert_eq!(origin, MapOrigin::Built);

@@ -12,6 +12,7 @@ mod common;
 use std::collections::HashMap;
 
 use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::truncation::Truncation;
 
 use ccmt_engine::map::Extent;
 use ccmt_engine::markov::Chain;
@@ -129,7 +130,7 @@ proptest! {
                 prop_assert!(close(value, expected, 1e-12), "d={} cell {:?}: {} vs dense {}", d + 1, key, value, expected);
             }
         }
-        let tree = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: 0.0, node_cap: 3_000_000 }, None);
+        let tree = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: Truncation::NONE, node_cap: 3_000_000 }, None);
         prop_assume!(tree.is_complete());
         let mut sums: HashMap<(usize, u64), f64> = HashMap::new();
         for (i, n) in tree.nodes.iter().enumerate() {

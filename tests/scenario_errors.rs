@@ -125,7 +125,7 @@ fn a_100_mb_file_is_refused_before_it_is_read() {
         assert_eq!(stderr.trim(), expected, "{command:?}");
     }
     // The explorer's reader says the same.
-    let err = ccmt::tui::editor::ScenarioDocument::open(&path)
+    let err = ccmt_engine::scenario::ScenarioDocument::open(&path)
         .err()
         .unwrap();
     assert_eq!(format!("error: {err}"), expected);

@@ -12,6 +12,7 @@ use ccmt_engine::map::{BuildControl, build_map};
 use ccmt_engine::markov::Chain;
 use ccmt_engine::model::Model;
 use ccmt_engine::scenario;
+use ccmt_engine::truncation::Truncation;
 
 fn model(text: &str) -> Model {
     let parsed =
@@ -297,7 +298,7 @@ fn bpa_with_zero_truncation_matches_forward_on_the_drift_scenario() {
         BpaParams {
             event: 0,
             depth,
-            truncation: 0.0,
+            truncation: Truncation::NONE,
             node_cap: 10_000_000,
         },
         None,
@@ -331,7 +332,7 @@ fn bpa_with_zero_truncation_matches_forward_on_the_drift_scenario() {
         BpaParams {
             event: 0,
             depth,
-            truncation: 1e-5,
+            truncation: Truncation::by_path(1e-5).unwrap(),
             node_cap: 10_000_000,
         },
         None,

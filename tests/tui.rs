@@ -11,9 +11,9 @@ use std::sync::mpsc::{self};
 use std::time::{Duration, Instant};
 
 use ccmt::tui::app::{App, AppEvent, Popup, View};
-use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt::tui::render::{self, Theme};
+use ccmt_engine::scenario::ScenarioDocument;
 use crossterm::event::KeyCode;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
@@ -74,7 +74,7 @@ fn editing_truncation_reruns_the_bpa_without_rebuilding_the_map() {
     // To the editor, last field (truncation), a decade up twice: 1e-9 → 1e-7.
     app.perform(ccmt::tui::keymap::Action::FocusPrev);
     keys(&mut app, &rx, "Gll");
-    assert_eq!(app.model.analysis.truncation, 1e-7);
+    assert_eq!(app.model.analysis.truncation.threshold(), 1e-7);
     assert_eq!(app.counters.map_builds, builds.map_builds, "no map rebuild");
     assert_eq!(app.counters.map_resumes, builds.map_resumes);
     assert_eq!(app.counters.analyses, builds.analyses + 2);

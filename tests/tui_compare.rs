@@ -10,10 +10,10 @@ use std::path::Path;
 use std::sync::mpsc::{self, Receiver};
 
 use ccmt::tui::app::{App, AppEvent, Focus, View};
-use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt_engine::bpa::ROOT;
 use ccmt_engine::report::fmt_probability;
+use ccmt_engine::scenario::ScenarioDocument;
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 const DRIFT: &str = "scenarios/drift-analytic.toml";
@@ -115,7 +115,7 @@ fn digits_in_the_editor_are_typed_not_taken_as_view_keys() {
     press(&mut app, &rx, KeyCode::Enter);
     let field = app.fields[app.editor.selected].key.clone();
     assert_eq!(
-        ccmt::tui::editor::value_number(&app.document.doc, &field),
+        ccmt_engine::scenario::document::value_number(&app.document.doc, &field),
         Some(2.0)
     );
     assert_eq!(app.view, View::Tree);
@@ -158,7 +158,7 @@ fn edits_are_named_in_the_header_and_recorded_in_exports() {
         .unwrap()
         .model()
         .unwrap();
-    assert_eq!(reread.analysis.truncation, 1e-7);
+    assert_eq!(reread.analysis.truncation.threshold(), 1e-7);
     assert_eq!(v["truncation"], 1e-7);
     // CSV: the edited scenario beside it.
     let csv = dir.path().join("tree.csv");

@@ -9,9 +9,9 @@ use std::path::Path;
 use std::sync::mpsc::{self, Receiver};
 
 use ccmt::tui::app::{App, AppEvent, Focus};
-use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt_engine::map::{BuildControl, build_map};
+use ccmt_engine::scenario::ScenarioDocument;
 use crossterm::event::KeyCode;
 
 /// The car in the last 120 m before the target, 5 m × 2.5 m/s cells, 2 × 2 points.

@@ -14,9 +14,9 @@ use std::sync::mpsc::{self, Receiver};
 use std::time::{Duration, Instant};
 
 use ccmt::tui::app::{App, AppEvent, Focus, View};
-use ccmt::tui::editor::ScenarioDocument;
 use ccmt::tui::keymap::Keymap;
 use ccmt::tui::render::{self, Theme};
+use ccmt_engine::scenario::ScenarioDocument;
 use crossterm::event::KeyCode;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;

@@ -464,7 +464,7 @@ fn the_step_by_step_bpa_keeps_exactly_the_tree_of_the_search() {
         // Pruned candidates fall below ε, kept ones do not.
         for l in &t.levels {
             for c in &l.candidates {
-                assert_eq!(c.kept, c.path > 0.0 && c.path >= t.truncation);
+                assert_eq!(c.kept, t.truncation.keeps(c.path));
             }
         }
     }

@@ -7,6 +7,7 @@ mod common;
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::map::Extent;
 use ccmt_engine::markov::Chain;
+use ccmt_engine::truncation::Truncation;
 use ccmt_engine::weight::weigh;
 use common::random::*;
 use proptest::prelude::*;
@@ -56,7 +57,7 @@ proptest! {
         let map = b.setup.build();
         let chain = Chain::new(&map, &b.setup.transitions, &b.setup.top_events).unwrap();
         let start = vec![(b.setup.initial[0], 1.0)];
-        let params = BpaParams { event: 0, depth: spec.depth, truncation: 0.0, node_cap: 3_000_000 };
+        let params = BpaParams { event: 0, depth: spec.depth, truncation: Truncation::NONE, node_cap: 3_000_000 };
         let tree = bpa::search(&chain, params, None);
         prop_assume!(tree.is_complete());
         let w = weigh(&chain, &tree, &start, mission, None).unwrap();
@@ -92,9 +93,9 @@ proptest! {
         let map = b.setup.build();
         let chain = Chain::new(&map, &b.setup.transitions, &b.setup.top_events).unwrap();
         let start = vec![(b.setup.initial[0], 1.0)];
-        let full = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: 0.0, node_cap: 3_000_000 }, None);
+        let full = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: Truncation::NONE, node_cap: 3_000_000 }, None);
         prop_assume!(full.is_complete());
-        let cut = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: 0.2, node_cap: 3_000_000 }, None);
+        let cut = bpa::search(&chain, BpaParams { event: 0, depth: spec.depth, truncation: Truncation::by_path(0.2).unwrap(), node_cap: 3_000_000 }, None);
         let all = weigh(&chain, &full, &start, mission, None).unwrap().coverage;
         let kept = weigh(&chain, &cut, &start, mission, None).unwrap().coverage;
         prop_assert_eq!(all.exact, kept.exact);
@@ -123,7 +124,7 @@ fn every_shipped_scenario_weights_add_up() {
             let params = BpaParams {
                 event,
                 depth: model.analysis.depth.min(2),
-                truncation: 0.0,
+                truncation: Truncation::NONE,
                 node_cap: 50_000_000,
             };
             let tree = bpa::search(&chain, params, None);

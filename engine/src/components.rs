@@ -304,16 +304,6 @@ impl ConfigTransitions {
             backward,
         }
     }
-
-    /// Same non-zero pattern: a map built for one is complete for the other.
-    pub fn same_support(&self, other: &Self) -> bool {
-        self.forward_ptr == other.forward_ptr
-            && self
-                .forward
-                .iter()
-                .zip(&other.forward)
-                .all(|(a, b)| a.config == b.config)
-    }
 }
 
 #[cfg(test)]

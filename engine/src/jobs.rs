@@ -1,19 +1,12 @@
-//! Background jobs shared by the front ends: a map build or an analysis (BPA, forward
-//! evolution, first passage) on its own thread, with progress in shared state, a cancel flag,
-//! and the result handed to a callback. The TUI polls the progress to draw it; the CLI runs
-//! the same work in the foreground.
+//! Background jobs: work on its own thread (a map build, an analysis, a figure), with
+//! progress in shared state, a cancel flag, and the result handed on by the work itself. The
+//! explorer polls the progress to draw it; the work is the engine's (`analysis`, `map`), which
+//! the command line calls in the foreground.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
-
-use crate::bpa::{self, BpaParams, Tree};
-use crate::map::incremental::{self, Before};
-use crate::map::{BuildControl, Map, MapError, MapIdentity, MapOrigin, MapProgress};
-use crate::markov::{Chain, ChainError, ForwardStep};
-use crate::model::Model;
-use crate::weight::{self, WeightError, Weights};
 
 static NEXT_ID: AtomicU64 = AtomicU64::new(1);
 
@@ -193,123 +186,4 @@ impl Job {
         }
         true
     }
-}
-
-/// The model's map, from the cache when it holds a sound one for `identity` (the model's,
-/// computed by the caller), else built, reporting into `control`, and saved there with its
-/// footprints. `before`, the map on screen and the identity it was built for, lends every
-/// row the edit since provably leaves alone (`map::incremental`): after an edit of a
-/// threshold, say, only the cells near it are simulated again.
-pub fn load_or_build_map(
-    model: &Model,
-    identity: &MapIdentity,
-    before: Option<(Arc<Map>, MapIdentity)>,
-    control: &JobControl,
-    cache: Option<&std::path::Path>,
-) -> Result<Map, MapError> {
-    let report = |p: &MapProgress| {
-        control.set(
-            p.cells_done,
-            p.cells_known,
-            p.samples_done,
-            &format!("level {}", p.level),
-        );
-    };
-    let build = BuildControl {
-        cancel: Some(&control.cancel),
-        progress: Some(&report),
-        max_cells: None,
-        endpoints: None,
-    };
-    // A map that cannot be cached is still a map; the next open builds it again.
-    let (map, origin, _) = incremental::load_or_rebuild(
-        &model.map_request(),
-        identity,
-        &model.system,
-        cache,
-        before
-            .as_ref()
-            .map(|(map, identity)| Before { map, identity }),
-        &build,
-        &mut |_| {},
-    )?;
-    if origin == MapOrigin::Cache {
-        control.set(1, 1, 0, "from the cache");
-    }
-    Ok(map)
-}
-
-/// Why an analysis gave no result.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum AnalysisError {
-    #[error("the analysis was cancelled")]
-    Cancelled,
-    /// The map does not fit the model (it lacks cells the transitions reach, say).
-    #[error("{0}")]
-    Chain(#[from] ChainError),
-}
-
-impl From<WeightError> for AnalysisError {
-    fn from(e: WeightError) -> Self {
-        match e {
-            WeightError::Cancelled => AnalysisError::Cancelled,
-            WeightError::Chain(e) => AnalysisError::Chain(e),
-        }
-    }
-}
-
-/// The results of an analysis on a map.
-#[derive(Debug, Clone)]
-pub struct Analysis {
-    pub params: BpaParams,
-    pub tree: Tree,
-    /// The tree's weights from the initial state over the model's mission time.
-    pub weights: Weights,
-    /// Forward evolution from the initial distribution.
-    pub forward: Vec<ForwardStep>,
-    /// Per chain state: the probability of entering the Top Event within `K` steps
-    /// (the sum of the first-passage probabilities).
-    pub reach: Vec<f64>,
-}
-
-/// Runs the BPA, the weights, forward evolution and first passage for one Top Event.
-pub fn analyse(
-    model: &Model,
-    map: &Map,
-    params: BpaParams,
-    forward_steps: usize,
-    control: &JobControl,
-) -> Result<Analysis, AnalysisError> {
-    let chain = Chain::new(map, &model.transitions, &model.top_events)?;
-    control.set(0, 4, 0, "BPA");
-    let tree = bpa::search(&chain, params, Some(&control.cancel));
-    if control.is_cancelled() {
-        return Err(AnalysisError::Cancelled);
-    }
-    control.set(1, 4, 0, "weights");
-    let weights = weight::weigh(
-        &chain,
-        &tree,
-        &model.initial,
-        model.analysis.mission_steps,
-        Some(&control.cancel),
-    )?;
-    control.set(2, 4, 0, "forward evolution");
-    let forward = chain.forward(&model.initial, forward_steps);
-    control.set(3, 4, 0, "first passage");
-    let passage = chain.first_passage(params.event, params.depth);
-    let mut reach = vec![0.0; chain.state_count()];
-    for f in &passage {
-        for (r, p) in reach.iter_mut().zip(f) {
-            *r += p;
-        }
-    }
-    control.set(4, 4, 0, "done");
-    Ok(Analysis {
-        params,
-        tree,
-        weights,
-        forward,
-        reach,
-    })
 }

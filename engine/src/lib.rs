@@ -14,6 +14,7 @@
 //! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
 //! `export`, `synthetic`; `jobs`.
 
+pub mod analysis;
 pub mod bounded;
 pub mod bpa;
 pub mod components;
@@ -36,5 +37,6 @@ pub mod space;
 pub mod synthetic;
 pub mod system;
 pub mod topevent;
+pub mod truncation;
 pub mod uncertainty;
 pub mod weight;

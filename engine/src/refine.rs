@@ -13,7 +13,8 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use crate::bpa::{self, BpaParams, ROOT};
+use crate::analysis::Pipeline;
+use crate::bpa::ROOT;
 use crate::map::endpoints::Endpoints;
 use crate::map::{BuildControl, MapError, build_map};
 use crate::markov::{Chain, ChainError};
@@ -22,7 +23,7 @@ use crate::scenario::de::Real;
 use crate::scenario::source::Problem;
 use crate::scenario::{ParsedScenario, ScenarioDoc};
 use crate::space::CellSpace;
-use crate::weight::{self, WeightError};
+use crate::weight::WeightError;
 
 /// How far refinement goes.
 #[derive(Debug, Clone, PartialEq)]
@@ -190,26 +191,13 @@ pub fn refine(
             e => RefineError::Map(e),
         })?;
         let chunks_simulated = store.counts().1 - before;
-        let chain = Chain::new(&map, &model.transitions, &model.top_events)?;
-        let a = model.analysis;
-        let params = BpaParams {
-            event: 0,
-            depth: a.depth,
-            truncation: a.truncation,
-            node_cap: a.node_cap,
-        };
-        let tree = bpa::search(&chain, params, cancel);
+        let pipeline = Pipeline::new(&model, &map, model.bpa_params(0), settings.mission_steps)?;
+        let chain = &pipeline.chain;
+        let tree = pipeline.search(cancel);
         if cancelled() {
             return Err(RefineError::Cancelled);
         }
-        let weights = weight::weigh(
-            &chain,
-            &tree,
-            &model.initial,
-            settings.mission_steps,
-            cancel,
-        )
-        .map_err(|e| match e {
+        let weights = pipeline.weigh(&tree, cancel).map_err(|e| match e {
             WeightError::Cancelled => RefineError::Cancelled,
             WeightError::Chain(e) => RefineError::Chain(e),
         })?;
@@ -223,7 +211,7 @@ pub fn refine(
         // The round before's best sequences, weighed on this round's partition.
         let previous_best_now: Vec<f64> = previous_best
             .iter()
-            .map(|boxes| contained_weight(&chain, &tree, &weights.node, boxes))
+            .map(|boxes| contained_weight(chain, &tree, &weights.node, boxes))
             .collect();
         let change = rounds.last().map(|last| {
             let dp = relative_change(last.p_top_event, p);
@@ -240,7 +228,7 @@ pub fn refine(
         });
         previous_best = best
             .iter()
-            .map(|&n| sequence_boxes(&chain, &tree, n))
+            .map(|&n| sequence_boxes(chain, &tree, n))
             .collect();
         let chunks_per_cell = u64::from(
             model
@@ -278,7 +266,7 @@ pub fn refine(
             break Ending::Time;
         }
         // Split where the weight lives.
-        let scores = partition_scores(&chain, &tree, &weights.node, &model.space);
+        let scores = partition_scores(chain, &tree, &weights.node, &model.space);
         let mut next: Vec<Vec<f64>> = model
             .space
             .variables

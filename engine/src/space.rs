@@ -510,16 +510,6 @@ impl CellSpace {
         }
     }
 
-    /// A configuration as its 1-based component states: `[2]`, `[1 3 1]`.
-    pub fn vector_config(&self, config: ConfigId) -> String {
-        let states: Vec<String> = self
-            .config_states(config)
-            .iter()
-            .map(|s| (s + 1).to_string())
-            .collect();
-        format!("[{}]", states.join(" "))
-    }
-
     pub fn config_states(&self, config: ConfigId) -> Vec<u32> {
         let mut s = vec![0; self.components.len()];
         self.decode_config(config, &mut s);

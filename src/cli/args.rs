@@ -41,6 +41,13 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         keymap: Option<PathBuf>,
     },
+    #[command(flatten)]
+    Headless(Headless),
+}
+
+/// The commands that run without a terminal (`cli::run`).
+#[derive(Debug, Subcommand)]
+pub enum Headless {
     /// Validate a scenario and print its cell counts, memory estimate and Top Event cells.
     Check { scenario: PathBuf },
     /// Build the cell-to-cell map and print its statistics.
@@ -67,7 +74,7 @@ pub enum Command {
         format: MapFormat,
     },
     /// Write a Slurm array job that builds the map in N shards and a merge job after it.
-    Slurm(super::slurm::SlurmArgs),
+    Slurm(SlurmArgs),
     /// Build the map and run the BPA: the risk-significant sequences into the Top Event.
     Run(RunArgs),
     /// Timings of the hot loops: forward evolution, the BPA, map building.
@@ -315,4 +322,47 @@ impl Cli {
             },
         })
     }
+}
+
+/// The arguments of `ccmt slurm`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct SlurmArgs {
+    pub scenario: PathBuf,
+    /// Shards: tasks of the array job.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub shards: u32,
+    /// Directory of the scripts, the shards and the logs, on a file system every node sees
+    /// (default: SCENARIO's stem with `.shards`, in the current directory).
+    #[arg(long, short, value_name = "DIR")]
+    pub output: Option<PathBuf>,
+    /// Slurm partition of both jobs (sbatch --partition).
+    #[arg(long, value_name = "NAME")]
+    pub partition: Option<String>,
+    /// Account charged for both jobs (sbatch --account).
+    #[arg(long, value_name = "NAME")]
+    pub account: Option<String>,
+    /// Time limit of each shard task (sbatch --time, e.g. 30 or 1:00:00).
+    #[arg(long, value_name = "TIME")]
+    pub time: Option<String>,
+    /// CPUs of each shard task (sbatch --cpus-per-task); the task maps on that many threads.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub cpus_per_task: Option<u32>,
+    /// Memory of each shard task (sbatch --mem, e.g. 4G).
+    #[arg(long, value_name = "SIZE")]
+    pub mem: Option<String>,
+    /// At most this many shard tasks running at once (the array's `%N` throttle).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_running: Option<u32>,
+    /// Time limit of the merge job (default: --time).
+    #[arg(long, value_name = "TIME")]
+    pub merge_time: Option<String>,
+    /// Memory of the merge job (default: --mem).
+    #[arg(long, value_name = "SIZE")]
+    pub merge_mem: Option<String>,
+    /// Any other sbatch option for both jobs, e.g. --sbatch=--qos=debug (repeatable).
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+    pub sbatch: Vec<String>,
+    /// Submit the jobs right away (runs DIR/submit.sh).
+    #[arg(long)]
+    pub submit: bool,
 }

@@ -11,10 +11,13 @@ use serde_json::json;
 use super::output::{pretty, write_out};
 use crate::exit::ExitError;
 use crate::interrupt::{INTERRUPTED, interrupted};
+use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::map::{BuildControl, build_map};
 use ccmt_engine::markov::Chain;
 use ccmt_engine::synthetic::{SyntheticChain, SyntheticSpec};
+use ccmt_engine::system::Stepping;
+use ccmt_engine::truncation::Truncation;
 
 #[derive(Debug, Clone, clap::Args)]
 pub struct ChainArgs {
@@ -232,6 +235,8 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
             reuse_arena,
             json: as_json,
         } => {
+            let truncation = Truncation::by_path(truncation)
+                .map_err(|e| ExitError::Input(format!("--truncation {e}")))?;
             let params = BpaParams {
                 event: 0,
                 depth,
@@ -265,7 +270,7 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                     "benchmark": "bpa",
                     "chain": label,
                     "depth": depth,
-                    "truncation": truncation,
+                    "truncation": truncation.threshold(),
                     "nodes": tree.nodes.len(),
                     "complete": tree.is_complete(),
                     "edges_examined": tree.edges_examined,
@@ -284,7 +289,8 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                     let model = ccmt_engine::model::load(path)?;
                     let map = build_map(&model.map_request(), &BuildControl::default(), None)
                         .map_err(|e| ExitError::Failure(e.to_string()))?;
-                    let c = Chain::new(&map, &model.transitions, &model.top_events)
+                    let c = model
+                        .chain(&map)
                         .map_err(|e| ExitError::Failure(e.to_string()))?;
                     run(&c, path.display().to_string())?
                 }
@@ -309,23 +315,17 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
             repeats,
             json: as_json,
         } => {
-            use ccmt_engine::uncertainty::{UncertaintyRequest, sample};
+            use ccmt_engine::uncertainty::UncertaintyRequest;
             let model = ccmt_engine::model::load(&scenario)?;
             let map = build_map(&model.map_request(), &BuildControl::default(), None)
                 .map_err(|e| ExitError::Failure(e.to_string()))?;
-            let chain = Chain::new(&map, &model.transitions, &model.top_events)
-                .map_err(|e| ExitError::Failure(e.to_string()))?;
             let a = model.analysis;
-            let params = BpaParams {
-                event: 0,
-                depth: a.depth,
-                truncation: a.truncation,
-                node_cap: a.node_cap,
-            };
-            let tree = bpa::search(&chain, params, None);
-            let weights =
-                ccmt_engine::weight::weigh(&chain, &tree, &model.initial, a.mission_steps, None)
-                    .map_err(|e| ExitError::Failure(e.to_string()))?;
+            let pipeline = Pipeline::new(&model, &map, model.bpa_params(0), a.mission_steps)
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
+            let tree = pipeline.search(None);
+            let weights = pipeline
+                .weigh(&tree, None)
+                .map_err(|e| ExitError::Failure(e.to_string()))?;
             let nodes: Vec<u32> = tree
                 .ranked_by(&weights.node)
                 .into_iter()
@@ -341,7 +341,8 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
             let mut times = Vec::new();
             for _ in 0..repeats.max(1) {
                 let started = Instant::now();
-                sample(&model, &chain, &tree, &request, Some(&INTERRUPTED), None)
+                pipeline
+                    .uncertainty(&tree, &request, Some(&INTERRUPTED), None)
                     .map_err(|e| ExitError::Failure(e.to_string()))?;
                 if interrupted() {
                     return Err(ExitError::Interrupted);
@@ -358,7 +359,7 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                     "samples": samples,
                     "sequences": nodes.len(),
                     "mission_steps": a.mission_steps,
-                    "chain_states": chain.state_count(),
+                    "chain_states": pipeline.chain.state_count(),
                     "seconds_median": seconds,
                     "samples_per_second": samples as f64 / seconds,
                 }),
@@ -383,16 +384,20 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
         } => {
             let model = ccmt_engine::model::load(&scenario)?;
             let build = |batched: bool| -> Result<ccmt_engine::map::Map, ExitError> {
-                ccmt_engine::system::set_batched_steps(batched);
+                let stepping = if batched {
+                    Stepping::Batched
+                } else {
+                    Stepping::PointByPoint
+                };
                 let built = build_map(
                     &model.map_request(),
                     &BuildControl {
                         cancel: Some(&INTERRUPTED),
+                        stepping,
                         ..Default::default()
                     },
                     None,
                 );
-                ccmt_engine::system::set_batched_steps(true);
                 built.map_err(|e| match e {
                     ccmt_engine::map::MapError::Cancelled => ExitError::Interrupted,
                     e => ExitError::Failure(e.to_string()),
@@ -451,7 +456,6 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                 fields.insert("scalar".into(), figures(medians[0]));
                 fields.insert("lanes".into(), figures(medians[1]));
                 fields.insert("speedup".into(), json!(medians[0] / medians[1]));
-                fields.insert("maps_equal".into(), json!(true));
             } else if let serde_json::Value::Object(f) = figures(medians[0]) {
                 fields.extend(f);
             }

@@ -11,15 +11,15 @@ use serde_json::json;
 
 use crate::exit::ExitError;
 use crate::interrupt::INTERRUPTED;
-use ccmt_engine::bpa::BpaParams;
-use ccmt_engine::jobs::{JobControl, analyse};
-use ccmt_engine::map::incremental::{Before, build_traced, load_or_rebuild};
-use ccmt_engine::map::{BuildControl, Map, MapError, load_or_build};
+use ccmt_engine::analysis::analyse;
+use ccmt_engine::map::incremental::{Before, build_traced};
+use ccmt_engine::map::{BuildControl, LoadedMap, Map, MapError, MapSource, load_or_build};
 use ccmt_engine::model::Model;
+use ccmt_engine::scenario::document;
 
 /// The scenario's text with `KEY=VALUE` applied: a dotted key of a value the scenario has
 /// (array elements by index: `system.brake_delivery.1`), the value in TOML (a bare word is
-/// read as a string).
+/// read as a string), through the scenario document (comments and layout kept).
 pub fn edited_text(text: &str, edit: &str) -> Result<String, ExitError> {
     let usage = || {
         ExitError::Input(format!(
@@ -42,35 +42,12 @@ pub fn edited_text(text: &str, edit: &str) -> Result<String, ExitError> {
             "--after-edit: the scenario has no value at `{key}` (`{at}` not found); the edit replaces a value the scenario gives"
         ))
     };
-    let mut item = doc.as_item_mut();
-    for segment in key.split('.') {
-        item = match item {
-            toml_edit::Item::Value(toml_edit::Value::Array(array)) => {
-                let i: usize = segment.parse().map_err(|_| missing(segment))?;
-                let element = array.get_mut(i).ok_or_else(|| missing(segment))?;
-                return replace_value(element, value).map(|()| doc.to_string());
-            }
-            toml_edit::Item::Value(toml_edit::Value::InlineTable(t)) => {
-                let element = t.get_mut(segment).ok_or_else(|| missing(segment))?;
-                return replace_value(element, value).map(|()| doc.to_string());
-            }
-            other => other.get_mut(segment).ok_or_else(|| missing(segment))?,
-        };
+    let path = document::key_path(&doc, key).map_err(|at| missing(&at))?;
+    if !document::get(&doc, &path).is_some_and(toml_edit::Item::is_value) {
+        return Err(missing(key));
     }
-    match item {
-        toml_edit::Item::Value(v) => replace_value(v, value)?,
-        _ => return Err(missing(key)),
-    }
+    document::set_value(&mut doc, &path, value).map_err(|_| missing(key))?;
     Ok(doc.to_string())
-}
-
-fn replace_value(
-    slot: &mut toml_edit::Value,
-    mut value: toml_edit::Value,
-) -> Result<(), ExitError> {
-    *value.decor_mut() = slot.decor().clone();
-    *slot = value;
-    Ok(())
 }
 
 fn failure(e: MapError) -> ExitError {
@@ -99,16 +76,16 @@ impl Drop for ScratchCache {
 
 /// The BPA and the rest of the explorer's analysis on `map`, in seconds.
 fn analysis_seconds(model: &Model, map: &Map) -> Result<f64, ExitError> {
-    let a = model.analysis;
-    let params = BpaParams {
-        event: 0,
-        depth: a.depth,
-        truncation: a.truncation,
-        node_cap: a.node_cap,
-    };
     let started = Instant::now();
-    analyse(model, map, params, a.horizon, &JobControl::new())
-        .map_err(|e| ExitError::Failure(e.to_string()))?;
+    analyse(
+        model,
+        map,
+        model.bpa_params(0),
+        model.analysis.horizon,
+        None,
+        &|_| {},
+    )
+    .map_err(|e| ExitError::Failure(e.to_string()))?;
     Ok(started.elapsed().as_secs_f64())
 }
 
@@ -142,30 +119,40 @@ pub fn run(scenario: &Path, edit: &str, repeats: usize) -> Result<serde_json::Va
     for n in 0..repeats.max(1) {
         let cache = ScratchCache::new(2 * n);
         let started = Instant::now();
-        let (rebuilt, _) = load_or_build(
+        let full_source = MapSource {
+            cache: Some(&cache.0),
+            before: None,
+            footprints: false,
+        };
+        let rebuilt = load_or_build(
             &after.map_request(),
             &id_after,
-            Some(&cache.0),
-            None,
+            &after.system,
+            &full_source,
             &control,
             &mut |_| {},
         )
-        .map_err(failure)?;
+        .map_err(failure)?
+        .map;
         full_map.push(started.elapsed().as_secs_f64());
         analysis_seconds(&after, &rebuilt)?;
         full.push(started.elapsed().as_secs_f64());
 
         let cache = ScratchCache::new(2 * n + 1);
         let started = Instant::now();
-        let (map, _, c) = load_or_rebuild(
-            &after.map_request(),
-            &id_after,
-            &after.system,
-            Some(&cache.0),
-            Some(Before {
+        let incremental_source = MapSource {
+            cache: Some(&cache.0),
+            before: Some(Before {
                 map: &base,
                 identity: &id_before,
             }),
+            footprints: true,
+        };
+        let LoadedMap { map, counts: c, .. } = load_or_build(
+            &after.map_request(),
+            &id_after,
+            &after.system,
+            &incremental_source,
             &control,
             &mut |_| {},
         )
@@ -195,7 +182,6 @@ pub fn run(scenario: &Path, edit: &str, repeats: usize) -> Result<serde_json::Va
         "cells_mapped": counts.simulated + counts.reused,
         "cells_resimulated": counts.simulated,
         "cells_reused": counts.reused,
-        "identical_to_full_rebuild": identical,
         "full_to_current_tree_seconds_median": full_s,
         "full_map_seconds_median": median(full_map),
         "incremental_to_current_tree_seconds_median": incremental_s,

@@ -3,9 +3,7 @@
 
 use std::time::Duration;
 
-use ccmt_engine::map::{
-    BuildControl, CacheNote, Map, MapError, MapOrigin, MapProgress, load_or_build,
-};
+use ccmt_engine::map::{CacheNote, LoadedMap, Map, MapError, MapOrigin, MapProgress, MapSource};
 use ccmt_engine::model::Model;
 
 use super::Globals;
@@ -32,30 +30,26 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
             ));
         }
     };
-    // A reachable map grows level by level; it stops, before memory runs out, at the cells
-    // the memory this process may use can hold.
-    let estimate = model.memory_estimate();
-    let per_cell = estimate.bytes / estimate.cells.max(1);
-    let max_cells = ccmt_engine::resources::memory_limit().map(|l| l.bytes / per_cell.max(1));
-    let control = BuildControl {
-        cancel: Some(&INTERRUPTED),
-        progress: Some(&report),
-        max_cells,
-        endpoints: None,
-    };
     let quiet = globals.quiet;
-    let result = load_or_build(
-        &model.map_request(),
+    let cache = globals.cache.as_deref();
+    // A cached map carries its footprints, so that the explorer opened on it later rebuilds
+    // only what an edit changes; a map no cache keeps needs none.
+    let source = MapSource {
+        cache,
+        before: None,
+        footprints: cache.is_some(),
+    };
+    let result = model.load_or_build_map(
         &model.map_identity(),
-        globals.cache.as_deref(),
-        None,
-        &control,
+        &source,
+        Some(&INTERRUPTED),
+        Some(&report),
         &mut |note| {
             if quiet {
                 return;
             }
             let line = match note {
-                CacheNote::NotUsed(_) => format!("note: {note}"),
+                CacheNote::NotUsed(_) | CacheNote::FootprintsNotUsed(_) => format!("note: {note}"),
                 CacheNote::NotSaved(..) => format!("warning: {note}"),
             };
             let line = crate::printable::printable(&line);
@@ -69,24 +63,23 @@ pub fn map_for(model: &Model, globals: &Globals) -> Result<(Map, bool), ExitErro
         bar.finish_and_clear();
     }
     match result {
-        Ok((map, origin)) => {
+        Ok(LoadedMap { map, origin, .. }) => {
             // A run interrupted after its map was built leaves no cache entry behind.
             if origin == MapOrigin::Built
                 && let Some(dir) = globals.cache.as_deref()
             {
                 let key = ccmt_engine::map::cache::key(&model.map_identity());
                 crate::interrupt::discard_if_interrupted(ccmt_engine::map::cache::path(dir, &key));
+                crate::interrupt::discard_if_interrupted(ccmt_engine::map::footprint_cache::path(
+                    dir, &key,
+                ));
             }
             Ok((map, origin == MapOrigin::Cache))
         }
         Err(MapError::Cancelled) => Err(ExitError::Interrupted),
-        Err(MapError::TooManyCells {
-            reached, levels, ..
-        }) => Err(ExitError::Input(format!(
-            "the reachable map grew past {reached} cells after {levels} levels, about {} of memory; {}. Coarsen the partition, use fewer points, or narrow the bounds",
-            ccmt_engine::resources::human_bytes(reached.saturating_mul(per_cell)),
-            ccmt_engine::resources::memory_limit().map_or_else(String::new, |l| l.describe())
-        ))),
+        Err(e @ MapError::TooManyCells { .. }) => {
+            Err(ExitError::Input(model.describe_map_error(&e)))
+        }
         Err(e) => Err(ExitError::Failure(e.to_string())),
     }
 }

@@ -11,15 +11,15 @@ mod forward;
 pub mod limits;
 mod maps;
 mod output;
-pub(crate) mod refine;
+mod refine;
 mod run;
 mod shard;
 mod simulate;
 mod slurm;
 
 pub use args::{
-    AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, MapFormat, RankBy,
-    RefineArgs, RunArgs, RunFormat, TableFormat,
+    AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, Headless,
+    MapFormat, RankBy, RefineArgs, RunArgs, RunFormat, SlurmArgs, TableFormat,
 };
 
 use ccmt_engine::map::Map;
@@ -32,7 +32,7 @@ use output::{pretty, write_out};
 
 /// Runs a headless command on `threads` map-building threads (default: one per core). Output
 /// goes to stdout; progress and warnings to stderr.
-pub fn run(command: Command, globals: &Globals, threads: Option<usize>) -> Result<(), ExitError> {
+pub fn run(command: Headless, globals: &Globals, threads: Option<usize>) -> Result<(), ExitError> {
     let pool = match threads {
         Some(n) => Some(
             rayon::ThreadPoolBuilder::new()
@@ -51,26 +51,23 @@ pub fn run(command: Command, globals: &Globals, threads: Option<usize>) -> Resul
 
 /// Runs a headless command: computes, then writes its report (only once the work is done, so
 /// an interrupted run writes nothing).
-fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
+fn execute(command: Headless, globals: &Globals) -> Result<(), ExitError> {
     match command {
-        Command::Tui { .. } => Err(ExitError::Failure(
-            "the explorer is not a headless command".into(),
-        )),
-        Command::Simulate(args) => simulate::execute(args, globals.progress),
-        Command::Bench { what } => bench::execute(what),
-        Command::Check { scenario } => {
+        Headless::Simulate(args) => simulate::execute(args, globals.progress),
+        Headless::Bench { what } => bench::execute(what),
+        Headless::Check { scenario } => {
             let model = model::load(&scenario)?;
             write_out(None, &mut |w| {
                 w.write_all(report::check::text(&model).as_bytes())
             })
         }
-        Command::Map {
+        Headless::Map {
             scenario,
             format,
             shard: Some(shard),
             output,
         } => shard::map_shard(&scenario, &shard, output.as_deref(), format),
-        Command::Map {
+        Headless::Map {
             scenario, format, ..
         } => {
             let model = model::load(&scenario)?;
@@ -81,21 +78,21 @@ fn execute(command: Command, globals: &Globals) -> Result<(), ExitError> {
             };
             write_out(None, &mut |w| w.write_all(text.as_bytes()))
         }
-        Command::Run(args) => run::execute(args, globals),
-        Command::Refine(args) => refine::execute(args, globals),
-        Command::Export {
+        Headless::Run(args) => run::execute(args, globals),
+        Headless::Refine(args) => refine::execute(args, globals),
+        Headless::Export {
             scenario,
             format,
             output,
             top_event,
         } => export::execute(&scenario, format, &output, top_event.as_deref(), globals),
-        Command::Forward(args) => forward::execute(args, globals),
-        Command::Merge {
+        Headless::Forward(args) => forward::execute(args, globals),
+        Headless::Merge {
             dir,
             scenario,
             format,
         } => shard::merge(&dir, scenario.as_deref(), format, globals),
-        Command::Slurm(args) => slurm::execute(args, globals),
+        Headless::Slurm(args) => slurm::execute(args, globals),
     }
 }
 
@@ -116,6 +113,7 @@ fn top_event_index(model: &Model, name: &str) -> Result<usize, ExitError> {
 
 /// The chain of a model on its map.
 fn chain_of<'a>(model: &'a Model, map: &'a Map) -> Result<Chain<'a>, ExitError> {
-    Chain::new(map, &model.transitions, &model.top_events)
+    model
+        .chain(map)
         .map_err(|e| ExitError::Failure(e.to_string()))
 }

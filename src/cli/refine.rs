@@ -7,7 +7,8 @@ use std::io::Write;
 use ccmt_engine::model::{self, Span, check_mission};
 use ccmt_engine::refine::{self, Ending, RefineError, RefineSettings, Round};
 use ccmt_engine::report::{fmt_probability, fmt_time};
-use toml_edit::{Array, DocumentMut, Item, Value};
+use ccmt_engine::scenario::document::set_partitions;
+use toml_edit::DocumentMut;
 
 use super::output::pretty;
 use super::{Globals, MapFormat, RefineArgs};
@@ -227,27 +228,4 @@ fn refined_text(
     set_partitions(&mut doc, boundaries)
         .map_err(|e| ExitError::Failure(format!("{}: {e}", path.display())))?;
     Ok(doc.to_string())
-}
-
-/// Replaces each variable's partition in `doc` by its refined boundaries, comments kept.
-pub(crate) fn set_partitions(doc: &mut DocumentMut, boundaries: &[Vec<f64>]) -> Result<(), String> {
-    let Some(tables) = doc
-        .get_mut("variables")
-        .and_then(Item::as_array_of_tables_mut)
-    else {
-        return Err(
-            "the variables are not [[variables]] tables; cannot write them refined".to_string(),
-        );
-    };
-    for (table, list) in tables.iter_mut().zip(boundaries) {
-        for key in ["lower", "upper", "cells", "refine"] {
-            table.remove(key);
-        }
-        let mut array = Array::new();
-        for &x in list {
-            array.push(x);
-        }
-        table.insert("boundaries", Item::Value(Value::Array(array)));
-    }
-    Ok(())
 }

@@ -2,16 +2,15 @@
 //! initial state, and the report of the ranked sequences and the tree as text, JSON, CSV or
 //! DOT.
 
+use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
-use ccmt_engine::importance::{self, ImportanceError};
-use ccmt_engine::markov::Chain;
-use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation};
+use ccmt_engine::importance::ImportanceError;
+use ccmt_engine::model::{self, Model, Span, check_depth, check_mission};
 use ccmt_engine::montecarlo::Start;
 use ccmt_engine::report::{self, Confirmed, Rank, RunContext, SequenceFilter};
-use ccmt_engine::uncertainty::{self, UncertaintyError, UncertaintyRequest};
-use ccmt_engine::weight::Weights;
-use ccmt_engine::weight::{self, WeightError};
+use ccmt_engine::uncertainty::{UncertaintyError, UncertaintyRequest};
+use ccmt_engine::weight::{WeightError, Weights};
 
 /// The most sequences whose weights an uncertainty run samples.
 const MAX_SAMPLED_SEQUENCES: usize = 1000;
@@ -20,7 +19,7 @@ const MAX_CONFIRMED_SEQUENCES: usize = 100;
 
 use super::output::write_out;
 use super::{
-    AnalysisArgs, ConfirmArgs, Globals, RankBy, RunArgs, RunFormat, chain_of, maps, top_event_index,
+    AnalysisArgs, ConfirmArgs, Globals, RankBy, RunArgs, RunFormat, maps, top_event_index,
 };
 use crate::exit::ExitError;
 use crate::interrupt::{INTERRUPTED, interrupted};
@@ -31,12 +30,14 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     let mission = mission_steps(&model, args.mission_time.as_deref())?;
     let filter = sequence_filter(&model, args.with_events, &args.start_config)?;
     let (map, _) = maps::map_for(&model, globals)?;
-    let chain = chain_of(&model, &map)?;
-    let tree = bpa::search(&chain, params, Some(&INTERRUPTED));
+    let pipeline = Pipeline::new(&model, &map, params, mission)
+        .map_err(|e| ExitError::Failure(e.to_string()))?;
+    let tree = pipeline.search(Some(&INTERRUPTED));
     if interrupted() {
         return Err(ExitError::Interrupted);
     }
-    let weights = weight::weigh(&chain, &tree, &model.initial, mission, Some(&INTERRUPTED))
+    let weights = pipeline
+        .weigh(&tree, Some(&INTERRUPTED))
         .map_err(|e| match e {
             WeightError::Cancelled => ExitError::Interrupted,
             e => ExitError::Failure(e.to_string()),
@@ -48,20 +49,12 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     let importance = if args.no_importance {
         None
     } else {
-        let matrices: Vec<_> = model.components.iter().map(|c| c.matrix.clone()).collect();
-        let table = importance::importance(
-            &chain,
-            &model.space,
-            &matrices,
-            &model.initial,
-            params.event,
-            mission,
-            Some(&INTERRUPTED),
-        )
-        .map_err(|e| match e {
-            ImportanceError::Cancelled => ExitError::Interrupted,
-            e => ExitError::Failure(e.to_string()),
-        })?;
+        let table = pipeline
+            .importance(Some(&INTERRUPTED))
+            .map_err(|e| match e {
+                ImportanceError::Cancelled => ExitError::Interrupted,
+                e => ExitError::Failure(e.to_string()),
+            })?;
         Some(table)
     };
     let top = args.top.unwrap_or(if args.format == RunFormat::Text {
@@ -69,65 +62,58 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     } else {
         0
     });
+    // The report's sequences, in its order: ranked, then filtered (what `RunContext::listed`
+    // gives), of which the uncertainty and the confirmation take the first ones.
+    let listed = |most: usize| -> Vec<u32> {
+        report::ranked_nodes(&tree, &weights, rank)
+            .into_iter()
+            .filter(|&n| filter.accepts(&pipeline.chain, &tree, n))
+            .take(if top == 0 { most } else { top.min(most) })
+            .collect()
+    };
     let uncertainty = match args.uncertainty {
         None => None,
         Some(samples) => {
-            // The sequences sampled: the listed ones, at most MAX_SAMPLED_SEQUENCES.
-            let listed: Vec<u32> = report::ranked_nodes(&tree, &weights, rank)
-                .into_iter()
-                .filter(|&n| filter.accepts(&chain, &tree, n))
-                .take(if top == 0 {
-                    MAX_SAMPLED_SEQUENCES
-                } else {
-                    top.min(MAX_SAMPLED_SEQUENCES)
-                })
-                .collect();
+            let sampled = listed(MAX_SAMPLED_SEQUENCES);
             // Each sample keeps a weight per listed sequence and the total.
             let kept = super::limits::product(
                 "--uncertainty",
-                &[samples as u64, listed.len() as u64 + 1, 8],
+                &[samples as u64, sampled.len() as u64 + 1, 8],
             )?;
             super::limits::check_memory(&format!("--uncertainty {samples}"), kept)?;
             let request = UncertaintyRequest {
                 samples,
                 seed: args.seed,
                 mission_steps: mission,
-                nodes: &listed,
+                nodes: &sampled,
                 curve_steps: 0,
             };
-            let result =
-                uncertainty::sample(&model, &chain, &tree, &request, Some(&INTERRUPTED), None)
-                    .map_err(|e| match e {
-                        UncertaintyError::Cancelled => ExitError::Interrupted,
-                        UncertaintyError::NothingUncertain | UncertaintyError::NoSamples => {
-                            ExitError::Input(format!("--uncertainty: {e}"))
-                        }
-                        e => ExitError::Failure(e.to_string()),
-                    })?;
+            let result = pipeline
+                .uncertainty(&tree, &request, Some(&INTERRUPTED), None)
+                .map_err(|e| match e {
+                    UncertaintyError::Cancelled => ExitError::Interrupted,
+                    UncertaintyError::NothingUncertain | UncertaintyError::NoSamples => {
+                        ExitError::Input(format!("--uncertainty: {e}"))
+                    }
+                    e => ExitError::Failure(e.to_string()),
+                })?;
             Some(result)
         }
     };
-    let top = args.top.unwrap_or(if args.format == RunFormat::Text {
-        25
-    } else {
-        0
-    });
     let confirmed = match args.confirm.confirm {
         None => None,
         Some(runs) => {
-            let nodes: Vec<u32> = report::ranked_nodes(&tree, &weights, rank)
-                .into_iter()
-                .filter(|&n| filter.accepts(&chain, &tree, n))
-                .take(if top == 0 {
-                    MAX_CONFIRMED_SEQUENCES
-                } else {
-                    top.min(MAX_CONFIRMED_SEQUENCES)
-                })
-                .collect();
+            let nodes = listed(MAX_CONFIRMED_SEQUENCES);
             let start = Start::from_scenario(&parsed, &model);
-            let c = &args.confirm;
             let result = confirm_sequences(
-                &model, &chain, &tree, &weights, &nodes, &start, mission, runs, c, globals,
+                &pipeline,
+                &tree,
+                &weights,
+                &nodes,
+                &start,
+                runs,
+                &args.confirm,
+                globals,
             )?;
             let listed_weights: Vec<f64> =
                 nodes.iter().map(|&n| weights.node[n as usize]).collect();
@@ -149,7 +135,7 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     }
     let ctx = RunContext {
         model: &model,
-        chain: &chain,
+        chain: &pipeline.chain,
         tree: &tree,
         weights: &weights,
         rank,
@@ -200,9 +186,10 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, ExitError
     };
     let truncation = match args.truncation {
         None => a.truncation,
-        Some(e) => {
-            check_truncation(e).map_err(|e| ExitError::Input(format!("--truncation {e}")))?
-        }
+        Some(e) => a
+            .truncation
+            .with_threshold(e)
+            .map_err(|e| ExitError::Input(format!("--truncation {e}")))?,
     };
     let node_cap = match args.node_cap {
         None => a.node_cap,
@@ -286,17 +273,16 @@ fn sequence_filter(
 /// The confirmation of `nodes` by the continuous system, with a progress line on stderr.
 #[allow(clippy::too_many_arguments)] // the parts of one run that the confirmation reads
 fn confirm_sequences(
-    model: &Model,
-    chain: &Chain<'_>,
+    pipeline: &Pipeline<'_>,
     tree: &ccmt_engine::bpa::Tree,
     weights: &Weights,
     nodes: &[u32],
     start: &Start,
-    mission: usize,
     runs: u64,
     args: &ConfirmArgs,
     globals: &Globals,
 ) -> Result<ConfirmResult, ExitError> {
+    let (model, mission) = (pipeline.model, pipeline.mission_steps);
     let bias = match args.confirm_bias {
         None => confirm::default_bias(model, mission),
         Some(f) if f.is_finite() && f > 0.0 => f,
@@ -332,15 +318,7 @@ fn confirm_sequences(
             bar.set_position(done);
         }
     };
-    let result = confirm::confirm(
-        model,
-        chain,
-        tree,
-        weights,
-        &request,
-        Some(&INTERRUPTED),
-        Some(&progress),
-    );
+    let result = pipeline.confirm(tree, weights, &request, Some(&INTERRUPTED), Some(&progress));
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }

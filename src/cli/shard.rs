@@ -7,8 +7,9 @@ use std::path::{Path, PathBuf};
 use ccmt_engine::map::merge::{self, MergeError};
 use ccmt_engine::map::shard::{Shard, build_shard};
 use ccmt_engine::map::{BuildControl, MapError, cache, shard_file};
-use ccmt_engine::model::{self, human_bytes};
+use ccmt_engine::model;
 use ccmt_engine::report;
+use ccmt_engine::resources::human_bytes;
 
 use super::output::{pretty, write_out};
 use super::{Globals, MapFormat};

@@ -10,51 +10,8 @@ use ccmt_engine::map::Extent;
 use ccmt_engine::map::shard::split_cells;
 use ccmt_engine::map::shard_file::EXTENSION;
 
-use super::Globals;
+use super::{Globals, SlurmArgs};
 use crate::exit::ExitError;
-
-/// The arguments of `ccmt slurm`.
-#[derive(Debug, Clone, clap::Args)]
-pub struct SlurmArgs {
-    pub scenario: PathBuf,
-    /// Shards: tasks of the array job.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
-    pub shards: u32,
-    /// Directory of the scripts, the shards and the logs, on a file system every node sees
-    /// (default: SCENARIO's stem with `.shards`, in the current directory).
-    #[arg(long, short, value_name = "DIR")]
-    pub output: Option<PathBuf>,
-    /// Slurm partition of both jobs (sbatch --partition).
-    #[arg(long, value_name = "NAME")]
-    pub partition: Option<String>,
-    /// Account charged for both jobs (sbatch --account).
-    #[arg(long, value_name = "NAME")]
-    pub account: Option<String>,
-    /// Time limit of each shard task (sbatch --time, e.g. 30 or 1:00:00).
-    #[arg(long, value_name = "TIME")]
-    pub time: Option<String>,
-    /// CPUs of each shard task (sbatch --cpus-per-task); the task maps on that many threads.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
-    pub cpus_per_task: Option<u32>,
-    /// Memory of each shard task (sbatch --mem, e.g. 4G).
-    #[arg(long, value_name = "SIZE")]
-    pub mem: Option<String>,
-    /// At most this many shard tasks running at once (the array's `%N` throttle).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
-    pub max_running: Option<u32>,
-    /// Time limit of the merge job (default: --time).
-    #[arg(long, value_name = "TIME")]
-    pub merge_time: Option<String>,
-    /// Memory of the merge job (default: --mem).
-    #[arg(long, value_name = "SIZE")]
-    pub merge_mem: Option<String>,
-    /// Any other sbatch option for both jobs, e.g. --sbatch=--qos=debug (repeatable).
-    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
-    pub sbatch: Vec<String>,
-    /// Submit the jobs right away (runs DIR/submit.sh).
-    #[arg(long)]
-    pub submit: bool,
-}
 
 /// Quotes a word for sh.
 fn quote(word: &str) -> String {

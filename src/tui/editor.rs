@@ -1,154 +1,13 @@
-//! The scenario as the explorer edits it: the TOML document (comments and layout kept), the
-//! editable fields found in it, typed checks as the user types, stepping numbers, and saving
-//! atomically without overwriting a file that changed on disk.
-//!
-//! The document text is the single source of truth: every accepted edit rewrites one value in
-//! it, and the model is rebuilt from the text by the same code that reads scenario files, so the
-//! editor shows exactly the messages `ccmt check` prints.
-
-use std::path::{Path, PathBuf};
-use std::time::SystemTime;
+//! The editable fields of a scenario as the explorer offers them: which values of the document
+//! (`ccmt_engine::scenario::document`) can be edited and how (their kind, group, label and
+//! unit, whether an edit keeps the map), what a user types parsed into a value, and numbers
+//! stepped up and down.
 
 use toml_edit::{DocumentMut, Item, Value};
 
 use ccmt_engine::model::Model;
+use ccmt_engine::scenario::document::value_number;
 use ccmt_engine::scenario::source::{KeyPath, Segment};
-use ccmt_engine::scenario::{self, ParsedScenario, ScenarioError};
-
-/// What a file looked like when it was read or written, to notice changes made by others.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct FileStamp {
-    pub len: u64,
-    pub modified: Option<SystemTime>,
-    pub text: String,
-}
-
-impl FileStamp {
-    pub fn read(path: &Path) -> Option<Self> {
-        let meta = std::fs::metadata(path).ok()?;
-        let text = ccmt_engine::bounded::read_text(path, ccmt_engine::scenario::MAX_SCENARIO_BYTES)
-            .ok()?;
-        Some(Self {
-            len: meta.len(),
-            modified: meta.modified().ok(),
-            text,
-        })
-    }
-}
-
-/// The scenario being edited.
-#[derive(Debug, Clone)]
-pub struct ScenarioDocument {
-    /// The file, or `None` for the embedded scenario.
-    pub path: Option<PathBuf>,
-    pub origin: String,
-    pub base_dir: PathBuf,
-    pub doc: DocumentMut,
-    /// The text as last read or saved: edits are unsaved while the document differs from it.
-    pub saved_text: String,
-    /// The file as last read or saved.
-    pub disk: Option<FileStamp>,
-}
-
-impl ScenarioDocument {
-    /// Reads a scenario file and checks it.
-    pub fn open(path: &Path) -> Result<(Self, Model), ScenarioError> {
-        let text = scenario::read_text(path)?;
-        let origin = path.display().to_string();
-        let base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        let document = Self::from_text(Some(path.to_path_buf()), &origin, &base_dir, &text)?;
-        let model = document.model()?;
-        Ok((document, model))
-    }
-
-    /// A scenario from text (the embedded default, or a test's).
-    pub fn from_text(
-        path: Option<PathBuf>,
-        origin: &str,
-        base_dir: &Path,
-        text: &str,
-    ) -> Result<Self, ScenarioError> {
-        // Parse with the scenario reader first: its errors are located and worded for people.
-        scenario::parse(origin, text, base_dir)?;
-        let doc: DocumentMut = text
-            .parse()
-            .map_err(|e: toml_edit::TomlError| ScenarioError {
-                origin: origin.to_string(),
-                line_col: None,
-                key: String::new(),
-                message: e.message().to_string(),
-            })?;
-        let disk = path.as_deref().and_then(FileStamp::read);
-        Ok(Self {
-            path,
-            origin: origin.to_string(),
-            base_dir: base_dir.to_path_buf(),
-            doc,
-            saved_text: text.to_string(),
-            disk,
-        })
-    }
-
-    pub fn text(&self) -> String {
-        self.doc.to_string()
-    }
-
-    pub fn is_dirty(&self) -> bool {
-        self.text() != self.saved_text
-    }
-
-    /// The model of the current text.
-    pub fn model(&self) -> Result<Model, ScenarioError> {
-        model_of(&self.origin, &self.base_dir, &self.text())
-    }
-
-    /// The document as the scenario reader reads it (for the jobs that start from the
-    /// scenario's text rather than its model: confirmation, refinement).
-    pub fn parsed(&self) -> Result<ParsedScenario, ScenarioError> {
-        scenario::parse(&self.origin, &self.text(), &self.base_dir)
-    }
-
-    /// The model the document would have with one value replaced, without changing it.
-    pub fn try_value(&self, key: &KeyPath, value: Value) -> Result<(DocumentMut, Model), String> {
-        let mut doc = self.doc.clone();
-        set_value(&mut doc, key, value)?;
-        let model = model_of(&self.origin, &self.base_dir, &doc.to_string()).map_err(|e| {
-            // The line and column refer to the edited text; the key is what matters here.
-            if e.key.is_empty() {
-                e.message
-            } else {
-                format!("`{}`: {}", e.key, e.message)
-            }
-        })?;
-        Ok((doc, model))
-    }
-
-    /// Whether the file on disk differs from what was last read or saved.
-    pub fn changed_on_disk(&self) -> bool {
-        match (&self.path, &self.disk) {
-            (Some(path), Some(stamp)) => FileStamp::read(path).as_ref() != Some(stamp),
-            (Some(path), None) => path.exists(),
-            _ => false,
-        }
-    }
-
-    /// Saves atomically (temporary file, sync, rename) to `path`, which becomes the file.
-    pub fn save_to(&mut self, path: &Path) -> std::io::Result<()> {
-        let text = self.text();
-        ccmt_engine::fsutil::write_atomic(path, text.as_bytes())?;
-        self.path = Some(path.to_path_buf());
-        self.origin = path.display().to_string();
-        self.base_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        self.saved_text = text;
-        self.disk = FileStamp::read(path);
-        Ok(())
-    }
-}
-
-fn model_of(origin: &str, base_dir: &Path, text: &str) -> Result<Model, ScenarioError> {
-    let parsed = scenario::parse(origin, text, base_dir)?;
-    Model::from_parsed(&parsed)
-}
 
 /// What a field holds, which decides how it is parsed and stepped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -496,82 +355,6 @@ fn numeric_leaves(item: &Item, key: &KeyPath, label: &str, group: &str, out: &mu
     }
 }
 
-/// The item at a key path.
-pub fn get<'a>(doc: &'a DocumentMut, key: &KeyPath) -> Option<&'a Item> {
-    let mut item = doc.as_item();
-    for segment in &key.0 {
-        item = match segment {
-            Segment::Key(k) => item.get(k.as_str())?,
-            Segment::Index(i) => item.get(*i)?,
-        };
-    }
-    Some(item)
-}
-
-/// The text a field shows: the value as written in the file.
-pub fn value_text(doc: &DocumentMut, key: &KeyPath) -> String {
-    match get(doc, key).and_then(Item::as_value) {
-        Some(Value::String(s)) => s.value().to_string(),
-        Some(v) => v.clone().decorated("", "").to_string(),
-        None => String::new(),
-    }
-}
-
-/// The number a field holds.
-pub fn value_number(doc: &DocumentMut, key: &KeyPath) -> Option<f64> {
-    match get(doc, key)?.as_value()? {
-        Value::Integer(i) => Some(*i.value() as f64),
-        Value::Float(f) => Some(*f.value()),
-        Value::String(s) => ccmt_engine::scenario::de::parse_expression(s.value()).ok(),
-        _ => None,
-    }
-}
-
-/// Replaces the value at a key path, keeping its comments and spacing.
-pub fn set_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(), String> {
-    if get(doc, key).is_none() {
-        return insert_value(doc, key, value);
-    }
-    let mut item = doc.as_item_mut();
-    for segment in &key.0 {
-        item = match segment {
-            Segment::Key(k) => item.get_mut(k.as_str()),
-            Segment::Index(i) => item.get_mut(*i),
-        }
-        .ok_or_else(|| format!("`{key}` is not in the scenario"))?;
-    }
-    let old = item
-        .as_value_mut()
-        .ok_or_else(|| format!("`{key}` is a table, not a value"))?;
-    let decor = old.decor().clone();
-    *old = value;
-    *old.decor_mut() = decor;
-    Ok(())
-}
-
-/// Adds an optional key the scenario leaves out (`analysis.mission_time`) to its table, which
-/// must exist; any other missing key is refused.
-fn insert_value(doc: &mut DocumentMut, key: &KeyPath, value: Value) -> Result<(), String> {
-    let missing = || format!("`{key}` is not in the scenario");
-    let (Some((Segment::Key(last), parent)), true) = (key.0.split_last(), key.0.len() > 1) else {
-        return Err(missing());
-    };
-    if last != "mission_time" {
-        return Err(missing());
-    }
-    let mut item = doc.as_item_mut();
-    for segment in parent {
-        item = match segment {
-            Segment::Key(k) => item.get_mut(k.as_str()),
-            Segment::Index(i) => item.get_mut(*i),
-        }
-        .ok_or_else(missing)?;
-    }
-    let table = item.as_table_like_mut().ok_or_else(missing)?;
-    table.insert(last, Item::Value(value));
-    Ok(())
-}
-
 /// Parses what the user typed into a TOML value for a field, or says why it cannot be one.
 pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
     let t = text.trim();
@@ -722,32 +505,6 @@ pub fn field_unit(field: &Field, model: &Model) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    const TEXT: &str = "# a comment\n[analysis]\ndepth = 2 # steps\ntruncation = 1e-8\n\n[system]\nkind = \"drift\"\nv = { x = \"2/3\" }\n";
-
-    #[test]
-    fn a_value_is_replaced_keeping_comments() {
-        let mut doc: DocumentMut = TEXT.parse().unwrap();
-        let key = KeyPath::root().key("analysis").key("depth");
-        set_value(&mut doc, &key, Value::from(3)).unwrap();
-        let text = doc.to_string();
-        assert!(text.contains("depth = 3 # steps"), "{text}");
-        assert!(text.starts_with("# a comment\n"));
-        assert_eq!(
-            value_text(&doc, &KeyPath::root().key("system").key("v").key("x")),
-            "2/3"
-        );
-        assert!(
-            set_value(
-                &mut doc,
-                &KeyPath::root().key("analysis").key("nope"),
-                Value::from(1)
-            )
-            .is_err()
-        );
-        // Nothing was inserted by the failed lookup.
-        assert!(!doc.to_string().contains("nope"));
-    }
 
     #[test]
     fn inputs_parse_by_kind() {

@@ -6,7 +6,6 @@
 pub mod app;
 pub mod editor;
 pub mod keymap;
-pub mod keymap_check;
 pub mod render;
 pub mod terminal;
 pub mod tree;
@@ -21,11 +20,13 @@ use crossterm::event::{self, Event, KeyEventKind};
 
 use crate::exit::ExitError;
 use app::{App, AppEvent};
-use editor::ScenarioDocument;
+use ccmt_engine::scenario::ScenarioDocument;
 use keymap::Keymap;
 
-/// Set to make the explorer panic after its first frame: the test that the terminal is
-/// restored on a panic uses it.
+/// A test hook, in builds with debug assertions only (the test profile; never a release
+/// build): set, it makes the explorer panic after its first frame, for the end-to-end test
+/// that the terminal is restored on a panic (tests/e2e/tui.sh).
+#[cfg(debug_assertions)]
 pub const PANIC_TEST_VARIABLE: &str = "CCMT_TEST_PANIC";
 
 /// Keymap files larger than this are refused before they are parsed.
@@ -148,15 +149,16 @@ fn event_loop(
     rx: &mpsc::Receiver<AppEvent>,
 ) -> Result<(), ExitError> {
     let theme = render::Theme::from_env();
+    #[cfg(debug_assertions)]
     let panic_test = std::env::var_os(PANIC_TEST_VARIABLE).is_some();
+    #[cfg(not(debug_assertions))]
+    let panic_test = false;
     loop {
         terminal
             .draw(|f| render::draw(f, &mut app, theme))
             .map_err(|e| ExitError::Failure(format!("cannot draw: {e}")))?;
         if panic_test {
-            panic!(
-                "{PANIC_TEST_VARIABLE} is set: a forced panic to test that the terminal is restored"
-            );
+            panic!("CCMT_TEST_PANIC is set: a forced panic to test that the terminal is restored");
         }
         // Redraw often while jobs run, for their progress.
         let timeout = if app.busy() {

@@ -141,7 +141,7 @@ fn the_explorer_draws_no_control_character() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = hostile_scenario(dir.path());
     let (tx, _rx) = std::sync::mpsc::channel();
-    let (doc, model) = ccmt::tui::editor::ScenarioDocument::open(&scenario).unwrap();
+    let (doc, model) = ccmt_engine::scenario::ScenarioDocument::open(&scenario).unwrap();
     let mut app =
         ccmt::tui::app::App::new(doc, model, ccmt::tui::keymap::Keymap::default_keys(), tx);
     let mut terminal = ratatui::Terminal::new(ratatui::backend::TestBackend::new(160, 50)).unwrap();

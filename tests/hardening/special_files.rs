@@ -202,7 +202,7 @@ fn saving_a_symlinked_scenario_replaces_the_target() {
     std::fs::copy("scenarios/drift-analytic.toml", &real).unwrap();
     let link = dir.path().join("link.toml");
     std::os::unix::fs::symlink("real.toml", &link).unwrap();
-    let (mut document, _) = ccmt::tui::editor::ScenarioDocument::open(&link).unwrap();
+    let (mut document, _) = ccmt_engine::scenario::ScenarioDocument::open(&link).unwrap();
     document.save_to(&link).unwrap();
     assert!(
         std::fs::symlink_metadata(&link)

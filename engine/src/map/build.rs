@@ -15,12 +15,13 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::endpoints::{ChunkKey, Endpoints, Landing};
-use super::footprint::{Footprint, FootprintSink};
+use super::footprint::FootprintSink;
 use super::quadrature::{CellScratch, Quadrature};
 use super::{BuildRow, Extent, Map, MapStats, RegionIndex};
 use crate::components::ConfigTransitions;
 use crate::space::{Cell, CellSpace, ConfigId, RegionId, RegionKind};
-use crate::system::{SampleBatch, System};
+use crate::system::footprint::Footprint;
+use crate::system::{SampleBatch, Stepping, System, step_each};
 use crate::topevent::TopEvent;
 
 /// Sample points advanced together: one task of the parallel build, and the granularity at
@@ -78,6 +79,8 @@ pub struct BuildControl<'a> {
     /// End states kept from earlier builds: a cell found there is re-binned, not simulated, and
     /// what is simulated is kept there (grid quadrature only).
     pub endpoints: Option<&'a Endpoints>,
+    /// Whether the system advances a cell's points together or one by one.
+    pub stepping: Stepping,
 }
 
 /// Arrivals of a cell's sample points by region, sorted by region: what simulating it gives.
@@ -563,7 +566,12 @@ fn simulate_chunk(
         let start = w.batch.clone();
         let clock = Instant::now();
         let stepped = catch_unwind(AssertUnwindSafe(|| match extras.footprints {
-            None => req.system.step_batch(req.dt, &mut w.batch, &w.components),
+            None => match control.stepping {
+                Stepping::Batched => req.system.step_batch(req.dt, &mut w.batch, &w.components),
+                Stepping::PointByPoint => {
+                    step_each(req.system, req.dt, &mut w.batch, &w.components)
+                }
+            },
             Some(sink) => {
                 let mut footprint = Footprint::default();
                 if !req.system.step_batch_traced(
@@ -571,8 +579,16 @@ fn simulate_chunk(
                     &mut w.batch,
                     &w.components,
                     &mut footprint,
+                    control.stepping,
                 ) {
-                    req.system.step_batch(req.dt, &mut w.batch, &w.components);
+                    match control.stepping {
+                        Stepping::Batched => {
+                            req.system.step_batch(req.dt, &mut w.batch, &w.components)
+                        }
+                        Stepping::PointByPoint => {
+                            step_each(req.system, req.dt, &mut w.batch, &w.components)
+                        }
+                    }
                     footprint = Footprint::UNKNOWN;
                 }
                 sink.record(cell, &footprint);

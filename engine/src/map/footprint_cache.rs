@@ -13,10 +13,11 @@ use std::path::{Path, PathBuf};
 
 use super::cache;
 use super::csr::Reader;
-use super::footprint::{Footprint, MapTrace, SPANS, Span};
+use super::footprint::MapTrace;
 use super::sealed::{Format, Unsealed, seal, unseal};
 use super::{Map, MapIdentity};
 use crate::space::{Cell, ConfigId, RegionId};
+use crate::system::footprint::{Footprint, SPANS, Span};
 
 /// Bumped whenever the layout of a footprint file, or what a system records in it, changes.
 pub const FORMAT_VERSION: u32 = 1;

@@ -11,19 +11,13 @@
 //! cell's footprint. A cell without a footprint is simulated again.
 
 use std::collections::HashMap;
-use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::Ordering;
 
-use super::cache::{self, CacheMiss};
 use super::footprint::{FootprintSink, MapTrace};
-use super::footprint_cache;
-use super::{
-    Arrivals, BuildControl, BuildExtras, CacheNote, Map, MapError, MapIdentity, MapOrigin,
-    MapRequest,
-};
+use super::{Arrivals, BuildControl, BuildExtras, Map, MapError, MapIdentity, MapRequest};
 use crate::space::Cell;
 use crate::system::System;
+use crate::system::footprint::{EditReach, Footprint};
 
 /// A map and the identity it was built for: what an edit starts from.
 #[derive(Clone, Copy)]
@@ -102,7 +96,7 @@ pub fn build_traced(
 struct Lender<'a> {
     map: &'a Map,
     /// `None`: the system is unchanged and every row may be lent.
-    trace: Option<(&'a MapTrace, super::footprint::EditReach)>,
+    trace: Option<(&'a MapTrace, EditReach)>,
 }
 
 impl<'a> Lender<'a> {
@@ -121,7 +115,7 @@ impl<'a> Lender<'a> {
         })
     }
 
-    fn footprint(&self, cell: Cell) -> Option<super::footprint::Footprint> {
+    fn footprint(&self, cell: Cell) -> Option<Footprint> {
         match &self.trace {
             Some((trace, _)) => trace.cells.get(&cell).copied(),
             None => self.map.trace().and_then(|t| t.cells.get(&cell).copied()),
@@ -151,54 +145,4 @@ impl<'a> Lender<'a> {
         arrivals.sort_unstable_by_key(|&(r, _)| r);
         Some(arrivals)
     }
-}
-
-/// The map of `request` with its footprints: from the cache (footprints too when they were
-/// cached beside it and pass their checks), else built by `build_traced` from `before`, then
-/// cached with its footprints. As `store::load_or_build`, a cancelled build caches nothing.
-#[allow(clippy::too_many_arguments)]
-pub fn load_or_rebuild(
-    request: &MapRequest<'_>,
-    identity: &MapIdentity,
-    system: &Arc<dyn System>,
-    cache_dir: Option<&Path>,
-    before: Option<Before<'_>>,
-    control: &BuildControl<'_>,
-    note: &mut dyn FnMut(CacheNote),
-) -> Result<(Map, MapOrigin, RebuildCounts), MapError> {
-    if let Some(dir) = cache_dir {
-        match cache::load(dir, identity) {
-            Ok(map) => {
-                let trace = footprint_cache::load(dir, identity, &map)
-                    .ok()
-                    .map(|cells| {
-                        Arc::new(MapTrace {
-                            system: Arc::clone(system),
-                            cells,
-                        })
-                    });
-                return Ok((
-                    map.with_trace(trace),
-                    MapOrigin::Cache,
-                    RebuildCounts::default(),
-                ));
-            }
-            Err(CacheMiss::Absent) => {}
-            Err(miss) => note(CacheNote::NotUsed(miss)),
-        }
-    }
-    let (map, counts) = build_traced(request, system, control, before)?;
-    if control.cancel.is_some_and(|c| c.load(Ordering::SeqCst)) {
-        return Err(MapError::Cancelled);
-    }
-    if let Some(dir) = cache_dir {
-        let saved = cache::save(dir, identity, &map).and_then(|_| match map.trace() {
-            Some(trace) => footprint_cache::save(dir, identity, trace).map(|_| ()),
-            None => Ok(()),
-        });
-        if let Err(e) = saved {
-            note(CacheNote::NotSaved(dir.to_path_buf(), e));
-        }
-    }
-    Ok((map, MapOrigin::Built, counts))
 }

@@ -29,7 +29,7 @@ pub use build::{
 pub use csr::{Csr, Row};
 pub use identity::{IdentityChange, MapIdentity};
 pub use quadrature::Quadrature;
-pub use store::{CacheNote, MapOrigin, load_or_build};
+pub use store::{CacheNote, LoadedMap, MapOrigin, MapSource, load_or_build};
 
 use crate::space::{Cell, CellSpace, ConfigId, RegionId};
 

@@ -5,6 +5,7 @@ use super::time::{Span, TimeUnit};
 use crate::scenario::de::SpanText;
 use crate::scenario::doc::AnalysisDoc;
 use crate::scenario::source::{KeyPath, Problem};
+use crate::truncation::Truncation;
 
 /// Default cap on BPA tree nodes.
 pub const DEFAULT_NODE_CAP: u64 = 10_000_000;
@@ -24,16 +25,6 @@ pub fn check_depth(depth: i64) -> Result<usize, String> {
             "{depth} is not valid; the search depth is a whole number of steps from 1 to {}",
             u16::MAX
         ))
-    }
-}
-
-/// The BPA's truncation `ε`, checked: it must lie in (0, 1]. The message follows the value's
-/// name ("truncation 0 must lie in (0, 1]").
-pub fn check_truncation(eps: f64) -> Result<f64, String> {
-    if eps > 0.0 && eps <= 1.0 {
-        Ok(eps)
-    } else {
-        Err(format!("{eps} must lie in (0, 1]"))
     }
 }
 
@@ -63,7 +54,7 @@ pub(super) fn analysis(doc: &AnalysisDoc, dt: f64, unit: TimeUnit) -> Result<Ana
     let key = KeyPath::root().key("analysis");
     let depth =
         check_depth(doc.depth).map_err(|e| Problem::new(key.key("depth"), format!("depth {e}")))?;
-    let eps = check_truncation(doc.truncation.value)
+    let truncation = Truncation::by_path(doc.truncation.value)
         .map_err(|e| Problem::new(key.key("truncation"), format!("truncation {e}")))?;
     let cap = doc.node_cap.unwrap_or(DEFAULT_NODE_CAP as i64);
     if cap < 1 {
@@ -97,7 +88,7 @@ pub(super) fn analysis(doc: &AnalysisDoc, dt: f64, unit: TimeUnit) -> Result<Ana
     };
     Ok(Analysis {
         depth,
-        truncation: eps,
+        truncation,
         node_cap: cap as u64,
         horizon: horizon as usize,
         mission_steps,

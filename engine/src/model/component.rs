@@ -201,14 +201,16 @@ impl FailureLaw {
             FailureLaw::Lognormal {
                 median,
                 error_factor,
-            } => median * (error_factor.ln() / Z95 * z).exp(),
+            } => median * (error_factor.ln() / Z_UPPER_95 * z).exp(),
             FailureLaw::LogUniform { low, high } => (low.ln() + u * (high.ln() - low.ln())).exp(),
         }
     }
 }
 
-/// The 95 % point of the standard normal distribution.
-pub const Z95: f64 = 1.644_853_626_951_472_2;
+/// The 95th percentile of the standard normal distribution (one-sided): an error factor is
+/// the ratio of a lognormal's 95th percentile to its median, so `σ = ln(EF) / Z_UPPER_95`.
+/// (The two-sided 95 % interval's 1.960 is `montecarlo::interval`'s.)
+pub const Z_UPPER_95: f64 = 1.644_853_626_951_472_2;
 
 impl Component {
     /// The matrix with the uncertain entries set to `values` (one per entry of `uncertain`, in

@@ -33,11 +33,6 @@ pub fn estimate_memory(space: &CellSpace, quadrature: &Quadrature) -> MemoryEsti
     }
 }
 
-/// Physical memory of this machine, when it can be read.
-pub fn physical_memory() -> Option<u64> {
-    crate::resources::physical_memory()
-}
-
 pub(super) fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result<(), Problem> {
     let estimate = estimate_memory(space, quadrature);
     if let Some(limit) = crate::resources::memory_limit()
@@ -48,7 +43,7 @@ pub(super) fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result
             format!(
                 "a full map of {} cells needs about {} of memory; {}. Use fewer cells, fewer points, or extent = \"reachable\"",
                 estimate.cells,
-                human_bytes(estimate.bytes),
+                crate::resources::human_bytes(estimate.bytes),
                 limit.describe()
             ),
         ));
@@ -63,8 +58,4 @@ pub(super) fn check_memory(space: &CellSpace, quadrature: &Quadrature) -> Result
         ));
     }
     Ok(())
-}
-
-pub fn human_bytes(bytes: u64) -> String {
-    crate::resources::human_bytes(bytes)
 }

@@ -5,7 +5,9 @@
 
 mod analysis;
 mod component;
+mod document;
 mod initial;
+mod map;
 mod memory;
 mod names;
 mod quadrature;
@@ -16,10 +18,8 @@ mod variables;
 use std::path::Path;
 use std::sync::Arc;
 
-pub use analysis::{
-    DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission, check_truncation,
-};
-pub use memory::{MemoryEstimate, estimate_memory, human_bytes, physical_memory};
+pub use analysis::{DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission};
+pub use memory::{MemoryEstimate, estimate_memory};
 pub use quadrature::MAX_SAMPLES_PER_CELL;
 pub use time::{Span, TimeUnit};
 
@@ -31,6 +31,7 @@ use crate::scenario::{ParsedScenario, ScenarioError};
 use crate::space::{Cell, CellSpace};
 use crate::system::{self, System, SystemContext};
 use crate::topevent::TopEvent;
+use crate::truncation::Truncation;
 
 /// Reads, parses and checks a scenario file into a model.
 pub fn load(path: &Path) -> Result<Model, ScenarioError> {
@@ -72,7 +73,7 @@ pub use component::{FailureLaw, Uncertain};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Analysis {
     pub depth: usize,
-    pub truncation: f64,
+    pub truncation: Truncation,
     pub node_cap: u64,
     /// Steps of forward evolution the explorer's chart shows.
     pub horizon: usize,
@@ -219,12 +220,6 @@ impl Model {
     /// change of the model and compares it with the identity its map was built for.
     pub fn map_identity(&self) -> MapIdentity {
         MapIdentity::of(&self.map_request())
-    }
-
-    /// Component transitions rebuilt from the current matrices (after an edit of a rate).
-    pub fn rebuild_transitions(&mut self) {
-        let matrices: Vec<StepMatrix> = self.components.iter().map(|c| c.matrix.clone()).collect();
-        self.transitions = ConfigTransitions::new(&self.space, &matrices);
     }
 }
 

@@ -3,7 +3,8 @@
 
 use super::{fmt_number, fmt_probability};
 use crate::map::{Extent, Quadrature};
-use crate::model::{MatrixSource, Model, human_bytes};
+use crate::model::{MatrixSource, Model};
+use crate::resources::human_bytes;
 use crate::space::Variable;
 
 /// Runs of cells of one width a non-uniform partition is described by, at most.
@@ -158,7 +159,7 @@ pub fn text(model: &Model) -> String {
         out,
         "Analysis     depth {}, truncation {}, node cap {}, chart horizon {} steps",
         a.depth,
-        fmt_probability(a.truncation),
+        fmt_probability(a.truncation.threshold()),
         a.node_cap,
         a.horizon
     );

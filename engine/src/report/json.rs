@@ -22,7 +22,7 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
         "system": ctx.model.system_kind,
         "top_event": ctx.event_name(),
         "depth": tree.params.depth,
-        "truncation": tree.params.truncation,
+        "truncation": tree.params.truncation.threshold(),
         "node_cap": tree.params.node_cap,
         "complete": tree.is_complete(),
         "stopped": tree.stop.as_ref().map(ToString::to_string),

@@ -2,7 +2,8 @@
 //! failures, time, memory), as text or JSON.
 
 use crate::map::Map;
-use crate::model::{Model, human_bytes};
+use crate::model::Model;
+use crate::resources::human_bytes;
 
 /// What `ccmt map` prints: the map's figures, and whether it came from the cache.
 pub fn text(model: &Model, map: &Map, cached: bool) -> String {

@@ -11,7 +11,7 @@ use super::{
 };
 use crate::bpa::ROOT;
 use crate::importance::ImportanceTable;
-use crate::model::human_bytes;
+use crate::resources::human_bytes;
 use crate::uncertainty::Uncertainty;
 
 pub fn run(ctx: &RunContext<'_>) -> String {
@@ -57,7 +57,7 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
         out,
         "BPA        depth {}, truncation {}: {} nodes, {} pruned, {:.3} s",
         t.params.depth,
-        fmt_probability(t.params.truncation),
+        fmt_probability(t.params.truncation.threshold()),
         t.nodes.len(),
         t.pruned,
         t.seconds
@@ -208,7 +208,7 @@ fn tree(ctx: &RunContext<'_>, out: &mut String) {
         let _ = writeln!(
             out,
             "  (no sequence reaches the Top Event with probability >= {} within {} steps)",
-            fmt_probability(t.params.truncation),
+            fmt_probability(t.params.truncation.threshold()),
             t.params.depth
         );
         return;

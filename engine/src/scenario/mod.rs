@@ -3,11 +3,13 @@
 
 pub mod de;
 pub mod doc;
+pub mod document;
 pub mod source;
 
 use std::path::{Path, PathBuf};
 
 pub use doc::ScenarioDoc;
+pub use document::ScenarioDocument;
 pub use source::{KeyPath, Problem, ScenarioError, SourceMap};
 
 /// Scenario files larger than this are refused before they are parsed.

@@ -49,10 +49,6 @@ impl KeyPath {
         p
     }
 
-    pub fn is_root(&self) -> bool {
-        self.0.is_empty()
-    }
-
     fn parent(&self) -> Option<Self> {
         if self.0.is_empty() {
             None

@@ -6,17 +6,17 @@
 
 pub mod agv;
 pub mod drift;
+pub mod footprint;
 pub mod tank;
 
 use std::path::Path;
 use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::de::DeserializeOwned;
 
-use crate::map::footprint::{EditReach, Footprint};
 use crate::scenario::source::{KeyPath, Problem, humanize_serde_message};
 use crate::space::{Discrete, Variable};
+use crate::system::footprint::{EditReach, Footprint};
 
 /// Sample points of one cell, laid out as structure of arrays so that a system can advance
 /// them together: `state[d * lanes + i]` is variable `d` of point `i`.
@@ -90,17 +90,14 @@ pub fn step_each<S: System + ?Sized>(
     }
 }
 
-/// Whether systems advance a batch's points together (the default) or one by one: both give
-/// the same end states; benchmarks switch it off to time the scalar path against the batched
-/// one in one process.
-static BATCHED_STEPS: AtomicBool = AtomicBool::new(true);
-
-pub fn set_batched_steps(on: bool) {
-    BATCHED_STEPS.store(on, Ordering::Relaxed);
-}
-
-pub fn batched_steps_enabled() -> bool {
-    BATCHED_STEPS.load(Ordering::Relaxed)
+/// How the sample points of a cell are advanced: together, as the system's batched step does
+/// (the default), or one by one through `System::step`. Both give the same end states bit for
+/// bit; the benchmarks time one against the other in one process.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub enum Stepping {
+    #[default]
+    Batched,
+    PointByPoint,
 }
 
 /// A deterministic simulator of the dynamic system.
@@ -126,14 +123,14 @@ pub trait System: Send + Sync + std::any::Any {
     fn step(&self, dt: f64, state: &mut [f64], modes: &mut [u32], components: &[u32]);
 
     /// Advances every point of a batch. The default steps them one by one; a system whose step
-    /// vectorises over points overrides it (and steps them one by one while
-    /// `batched_steps_enabled` is false).
+    /// vectorises over points overrides it (the same end states as `step`, bit for bit).
     fn step_batch(&self, dt: f64, batch: &mut SampleBatch, components: &[u32]) {
         step_each(self, dt, batch, components);
     }
 
-    /// Advances a batch as `step_batch` does (to the same bits) while recording in `footprint`
-    /// what the step's outcome depended on (see `map::footprint`). Returns false, having done
+    /// Advances a batch as `step_batch` does (to the same bits), together or point by point as
+    /// `stepping` says, while recording in `footprint`
+    /// what the step's outcome depended on (see `footprint`). Returns false, having done
     /// nothing, when the system does not trace its steps; then every edit of its parameters
     /// re-simulates every cell.
     fn step_batch_traced(
@@ -142,7 +139,14 @@ pub trait System: Send + Sync + std::any::Any {
         _batch: &mut SampleBatch,
         _components: &[u32],
         _footprint: &mut Footprint,
+        _stepping: Stepping,
     ) -> bool {
+        false
+    }
+
+    /// Whether `step_batch_traced` records footprints (and `edit_reach` reads them). A map of a
+    /// system that records none is built and cached without them.
+    fn records_footprints(&self) -> bool {
         false
     }
 

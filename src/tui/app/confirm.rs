@@ -13,16 +13,16 @@ use std::collections::{HashMap, HashSet};
 use std::path::Path;
 use std::sync::Arc;
 
-use super::figures::FiguresEvent;
 use super::{AnalysisKey, App, AppEvent, Pending, Popup, PromptFor};
 use crate::tui::keymap::Action;
+use ccmt_engine::analysis::Analysis;
+use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::ROOT;
 use ccmt_engine::confirm::{
     self, Check, ConfirmError, ConfirmRequest, ConfirmResult, Confirmation, Verdict,
 };
-use ccmt_engine::jobs::{Analysis, Job, JobControl, JobKind};
+use ccmt_engine::jobs::{Job, JobControl, JobKind};
 use ccmt_engine::map::Map;
-use ccmt_engine::markov::Chain;
 use ccmt_engine::model::Model;
 use ccmt_engine::montecarlo::Start;
 use ccmt_engine::refine::{self, RefineError, RefineSettings, Refinement, Round};
@@ -39,6 +39,25 @@ pub const CONFIRM_MIN_HITS: u64 = 10;
 pub const WARN_SHARE: f64 = 0.1;
 /// The most rows one confirmation takes (a tall terminal shows more).
 const MAX_ROWS: usize = 100;
+
+/// A confirmation's or a refinement's job reported.
+#[derive(Debug)]
+pub enum ConfirmEvent {
+    Confirm {
+        job: u64,
+        key: AnalysisKey,
+        nodes: Vec<u32>,
+        result: Result<ConfirmResult, String>,
+    },
+    RefineRound {
+        job: u64,
+        round: Round,
+    },
+    RefineDone {
+        job: u64,
+        result: Result<Refinement, RefineError>,
+    },
+}
 
 /// The verdicts of one analysis's sequences.
 #[derive(Debug, Default)]
@@ -117,14 +136,6 @@ impl App {
             return None;
         }
         self.figures.confirm.done.get(&node)
-    }
-
-    /// The last unconditional check of the tree on screen.
-    pub fn confirmed_top_event(&self) -> Option<&Check> {
-        if !self.confirm_is_for_screen() {
-            return None;
-        }
-        self.figures.confirm.top_event.as_ref()
     }
 
     /// The share of the confirmed sequences' weight that artifacts carry, and how many
@@ -211,7 +222,7 @@ impl App {
         let tx = self.tx.clone();
         let job = Job::spawn(JobKind::Confirm, move |id, control| {
             let result = confirm_nodes(&model, &map, &analysis, &nodes, &start, control);
-            let _ = tx.send(AppEvent::Figures(FiguresEvent::Confirm {
+            let _ = tx.send(AppEvent::Confirm(ConfirmEvent::Confirm {
                 job: id,
                 key,
                 nodes,
@@ -226,7 +237,20 @@ impl App {
         );
     }
 
-    pub(super) fn on_confirmed(
+    pub(super) fn on_confirm_event(&mut self, event: ConfirmEvent) {
+        match event {
+            ConfirmEvent::Confirm {
+                job,
+                key,
+                nodes,
+                result,
+            } => self.on_confirmed(job, key, nodes, result),
+            ConfirmEvent::RefineRound { job, round } => self.on_refine_round(job, round),
+            ConfirmEvent::RefineDone { job, result } => self.on_refined(job, result),
+        }
+    }
+
+    fn on_confirmed(
         &mut self,
         job: u64,
         key: AnalysisKey,
@@ -294,14 +318,14 @@ impl App {
                         ccmt_engine::report::fmt_probability(round.p_top_event)
                     ),
                 );
-                let _ = tx.send(AppEvent::Figures(FiguresEvent::RefineRound {
+                let _ = tx.send(AppEvent::Confirm(ConfirmEvent::RefineRound {
                     job: id,
                     round: round.clone(),
                 }));
             };
             control.set(0, rounds, 0, "round 1: mapping");
             let result = refine::refine(&parsed, &settings, Some(&control.cancel), &mut report);
-            let _ = tx.send(AppEvent::Figures(FiguresEvent::RefineDone {
+            let _ = tx.send(AppEvent::Confirm(ConfirmEvent::RefineDone {
                 job: id,
                 result,
             }));
@@ -314,13 +338,13 @@ impl App {
         self.status = "refining the partition until P(TE) and the best weights converge".into();
     }
 
-    pub(super) fn on_refine_round(&mut self, job: u64, round: Round) {
+    fn on_refine_round(&mut self, job: u64, round: Round) {
         if job == self.figures.refine.latest_job {
             self.figures.refine.rounds.push(round);
         }
     }
 
-    pub(super) fn on_refined(&mut self, job: u64, result: Result<Refinement, RefineError>) {
+    fn on_refined(&mut self, job: u64, result: Result<Refinement, RefineError>) {
         if job != self.figures.refine.latest_job {
             return;
         }
@@ -357,7 +381,7 @@ impl App {
             return;
         };
         let mut doc = self.document.doc.clone();
-        if let Err(e) = crate::cli::refine::set_partitions(&mut doc, &r.boundaries) {
+        if let Err(e) = ccmt_engine::scenario::document::set_partitions(&mut doc, &r.boundaries) {
             self.status = e;
             return;
         }
@@ -393,9 +417,9 @@ fn confirm_nodes(
     start: &Start,
     control: &JobControl,
 ) -> Result<ConfirmResult, String> {
-    let chain =
-        Chain::new(map, &model.transitions, &model.top_events).map_err(|e| e.to_string())?;
     let mission = analysis.weights.mission_steps;
+    let pipeline =
+        Pipeline::new(model, map, analysis.params, mission).map_err(|e| e.to_string())?;
     let request = ConfirmRequest {
         runs: CONFIRM_RUNS,
         seed: CONFIRM_SEED,
@@ -408,19 +432,18 @@ fn confirm_nodes(
         start,
     };
     let progress = |done: u64, all: u64| control.set(done, all, 0, "runs of the simulator");
-    confirm::confirm(
-        model,
-        &chain,
-        &analysis.tree,
-        &analysis.weights,
-        &request,
-        Some(&control.cancel),
-        Some(&progress),
-    )
-    .map_err(|e| match e {
-        ConfirmError::Cancelled => CANCELLED.to_string(),
-        e => e.to_string(),
-    })
+    pipeline
+        .confirm(
+            &analysis.tree,
+            &analysis.weights,
+            &request,
+            Some(&control.cancel),
+            Some(&progress),
+        )
+        .map_err(|e| match e {
+            ConfirmError::Cancelled => CANCELLED.to_string(),
+            e => e.to_string(),
+        })
 }
 
 /// What a cancelled confirmation reports.

@@ -13,6 +13,7 @@ use crate::tui::editor::{self, Field};
 use crate::tui::keymap::{Action, Context};
 use ccmt_engine::map::IdentityChange;
 use ccmt_engine::model::Model;
+use ccmt_engine::scenario::document;
 
 impl App {
     pub(super) fn move_field(&mut self, delta: isize) {
@@ -36,7 +37,7 @@ impl App {
             ));
             return;
         }
-        let x = match editor::value_number(&self.document.doc, &field.key) {
+        let x = match document::value_number(&self.document.doc, &field.key) {
             Some(x) => x,
             // A mission time given as a time ("60 s"), or left to the horizon: its steps.
             None if field.kind == editor::FieldKind::Span => {
@@ -55,7 +56,7 @@ impl App {
         let Some(field) = self.selected_field() else {
             return;
         };
-        let text = editor::value_text(&self.document.doc, &field.key);
+        let text = document::value_text(&self.document.doc, &field.key);
         self.editor.editing = Some(Editing {
             input: Input::new(text),
             problem: None,

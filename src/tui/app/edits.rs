@@ -4,7 +4,9 @@
 
 use toml_edit::DocumentMut;
 
-use crate::tui::editor::{self, Field, ScenarioDocument};
+use crate::tui::editor::Field;
+use ccmt_engine::scenario::ScenarioDocument;
+use ccmt_engine::scenario::document;
 
 /// One changed value: the field's name and its value now.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -31,8 +33,8 @@ pub fn edits(document: &ScenarioDocument, fields: &[Field]) -> Vec<Edit> {
     fields
         .iter()
         .filter_map(|f| {
-            let now = editor::value_text(&document.doc, &f.key);
-            let before = editor::value_text(&saved, &f.key);
+            let now = document::value_text(&document.doc, &f.key);
+            let before = document::value_text(&saved, &f.key);
             (now != before).then(|| {
                 let shared = fields.iter().filter(|g| g.label == f.label).count() > 1;
                 let name = if shared {

@@ -9,13 +9,13 @@
 use std::sync::Arc;
 
 use super::{AnalysisKey, App, AppEvent};
+use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::BpaParams;
-use ccmt_engine::importance::{self, ImportanceError, ImportanceTable};
+use ccmt_engine::importance::{ImportanceError, ImportanceTable};
 use ccmt_engine::jobs::{Job, JobControl, JobKind};
 use ccmt_engine::map::Map;
-use ccmt_engine::markov::Chain;
 use ccmt_engine::model::Model;
-use ccmt_engine::uncertainty::{self, Uncertainty, UncertaintyError, UncertaintyRequest};
+use ccmt_engine::uncertainty::{Uncertainty, UncertaintyError, UncertaintyRequest};
 
 /// Samples of the failure data behind the band: enough for steady 5 and 95 % points, few
 /// enough to come back within a second or two on the shipped scenarios.
@@ -56,20 +56,6 @@ pub enum FiguresEvent {
         key: AnalysisKey,
         result: Result<Uncertainty, UncertaintyError>,
     },
-    Confirm {
-        job: u64,
-        key: AnalysisKey,
-        nodes: Vec<u32>,
-        result: Result<ccmt_engine::confirm::ConfirmResult, String>,
-    },
-    RefineRound {
-        job: u64,
-        round: ccmt_engine::refine::Round,
-    },
-    RefineDone {
-        job: u64,
-        result: Result<ccmt_engine::refine::Refinement, ccmt_engine::refine::RefineError>,
-    },
 }
 
 /// The importance table of the analysis's Top Event over its mission time, on the same map.
@@ -79,18 +65,9 @@ fn importance_of(
     params: BpaParams,
     control: &JobControl,
 ) -> Result<ImportanceTable, ImportanceError> {
-    let chain = Chain::new(map, &model.transitions, &model.top_events)?;
+    let pipeline = Pipeline::new(model, map, params, model.analysis.mission_steps)?;
     control.set(0, 1, 0, "forward evolution per component event");
-    let matrices: Vec<_> = model.components.iter().map(|c| c.matrix.clone()).collect();
-    let table = importance::importance(
-        &chain,
-        &model.space,
-        &matrices,
-        &model.initial,
-        params.event,
-        model.analysis.mission_steps,
-        Some(&control.cancel),
-    );
+    let table = pipeline.importance(Some(&control.cancel));
     control.set(1, 1, 0, "done");
     table
 }
@@ -152,14 +129,6 @@ impl App {
                     }
                 }
             }
-            FiguresEvent::Confirm {
-                job,
-                key,
-                nodes,
-                result,
-            } => self.on_confirmed(job, key, nodes, result),
-            FiguresEvent::RefineRound { job, round } => self.on_refine_round(job, round),
-            FiguresEvent::RefineDone { job, result } => self.on_refined(job, result),
         }
     }
 
@@ -244,10 +213,10 @@ impl App {
 fn sample_band(
     model: &Model,
     map: &Map,
-    analysis: &ccmt_engine::jobs::Analysis,
+    analysis: &ccmt_engine::analysis::Analysis,
     control: &JobControl,
 ) -> Result<Uncertainty, UncertaintyError> {
-    let chain = Chain::new(map, &model.transitions, &model.top_events)?;
+    let pipeline = Pipeline::new(model, map, analysis.params, analysis.weights.mission_steps)?;
     let request = UncertaintyRequest {
         samples: BAND_SAMPLES,
         seed: BAND_SEED,
@@ -257,9 +226,7 @@ fn sample_band(
     };
     let all = BAND_SAMPLES as u64;
     let progress = |done: u64| control.set(done, all, 0, "sampling the failure data");
-    uncertainty::sample(
-        model,
-        &chain,
+    pipeline.uncertainty(
         &analysis.tree,
         &request,
         Some(&control.cancel),

@@ -4,8 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use super::{App, EditorState, Pending, Popup, PromptFor, default_axes};
-use crate::tui::editor::{self, ScenarioDocument};
+use crate::tui::editor;
 use crate::tui::tree::TreeView;
+use ccmt_engine::scenario::ScenarioDocument;
 
 impl App {
     pub(super) fn save(&mut self) {
@@ -88,14 +89,13 @@ impl App {
             return;
         };
         let (analysis, map, model) = (&results.analysis, &results.map, &results.model);
-        let chain =
-            match ccmt_engine::markov::Chain::new(map, &model.transitions, &model.top_events) {
-                Ok(c) => c,
-                Err(e) => {
-                    self.status = e.to_string();
-                    return;
-                }
-            };
+        let chain = match model.chain(map) {
+            Ok(c) => c,
+            Err(e) => {
+                self.status = e.to_string();
+                return;
+            }
+        };
         let ctx = ccmt_engine::report::RunContext {
             model,
             chain: &chain,

@@ -6,51 +6,25 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use super::{App, AppEvent, Popup, Results};
+use super::{AnalysisKey, App, AppEvent, Popup, Results};
+use ccmt_engine::analysis::{ANALYSIS_STAGES, Analysis, AnalysisError, analyse};
 use ccmt_engine::bpa::BpaParams;
-use ccmt_engine::components::StepMatrix;
-use ccmt_engine::jobs::{self, Analysis, AnalysisError, Job, JobKind};
-use ccmt_engine::map::{Map, MapError, MapIdentity};
-use ccmt_engine::model::Model;
+use ccmt_engine::jobs::{Job, JobKind};
+use ccmt_engine::map::incremental::Before;
+use ccmt_engine::map::{Map, MapError, MapIdentity, MapOrigin, MapProgress, MapSource};
 
-/// Everything an analysis depends on: the map's identity, the component matrices, the BPA's
-/// settings, the chart's horizon and the mission time. Equal keys give equal analyses.
+/// Why a map build gave no map.
 #[derive(Debug, Clone, PartialEq)]
-pub struct AnalysisKey {
-    pub map: MapIdentity,
-    pub matrices: Vec<StepMatrix>,
-    pub params: BpaParams,
-    pub horizon: usize,
-    pub mission_steps: usize,
-}
-
-impl AnalysisKey {
-    pub fn of(model: &Model, identity: &MapIdentity, event: usize) -> Self {
-        Self {
-            map: identity.clone(),
-            matrices: model.components.iter().map(|c| c.matrix.clone()).collect(),
-            params: params_of(model, event),
-            horizon: model.analysis.horizon,
-            mission_steps: model.analysis.mission_steps,
-        }
-    }
-}
-
-/// The BPA settings of a model for its Top Event `event`.
-fn params_of(model: &Model, event: usize) -> BpaParams {
-    let a = model.analysis;
-    BpaParams {
-        event,
-        depth: a.depth,
-        truncation: a.truncation,
-        node_cap: a.node_cap,
-    }
+pub enum MapFailure {
+    Cancelled,
+    /// The build failed: the message to show.
+    Failed(String),
 }
 
 impl App {
     /// The BPA settings of the current model.
     pub fn params(&self) -> BpaParams {
-        params_of(&self.model, self.event)
+        self.model.bpa_params(self.event)
     }
 
     pub fn map_is_current(&self) -> bool {
@@ -108,12 +82,45 @@ impl App {
         let tx = self.tx.clone();
         let cache = self.cache.clone();
         let job = Job::spawn(JobKind::Map, move |id, control| {
-            let result =
-                jobs::load_or_build_map(&model, &identity, before, control, cache.as_deref());
+            let report = |p: &MapProgress| {
+                control.set(
+                    p.cells_done,
+                    p.cells_known,
+                    p.samples_done,
+                    &format!("level {}", p.level),
+                );
+            };
+            let mut notes = Vec::new();
+            let source = MapSource {
+                cache: cache.as_deref(),
+                before: before
+                    .as_ref()
+                    .map(|(map, identity)| Before { map, identity }),
+                footprints: true,
+            };
+            let result = model
+                .load_or_build_map(
+                    &identity,
+                    &source,
+                    Some(&control.cancel),
+                    Some(&report),
+                    &mut |note| notes.push(note.to_string()),
+                )
+                .map(|loaded| {
+                    if loaded.origin == MapOrigin::Cache {
+                        control.set(1, 1, 0, "from the cache");
+                    }
+                    loaded.map
+                })
+                .map_err(|e| match e {
+                    MapError::Cancelled => MapFailure::Cancelled,
+                    e => MapFailure::Failed(model.describe_map_error(&e)),
+                });
             let _ = tx.send(AppEvent::MapDone {
                 job: id,
                 identity,
                 result,
+                notes,
             });
         });
         self.latest_map_job = job.id;
@@ -149,7 +156,16 @@ impl App {
         let tx = self.tx.clone();
         let job = Job::spawn(JobKind::Analysis, move |id, control| {
             let horizon = model.analysis.horizon;
-            let result = jobs::analyse(&model, &map, params, horizon, control)
+            let stage = |k: usize| {
+                let n = ANALYSIS_STAGES.len();
+                control.set(
+                    k as u64,
+                    n as u64,
+                    0,
+                    ANALYSIS_STAGES.get(k).unwrap_or(&"done"),
+                );
+            };
+            let result = analyse(&model, &map, params, horizon, Some(&control.cancel), &stage)
                 .map(|analysis| Results::new(analysis, map, model, key, design));
             let _ = tx.send(AppEvent::AnalysisDone { job: id, result });
         });
@@ -161,7 +177,8 @@ impl App {
         &mut self,
         job: u64,
         identity: MapIdentity,
-        result: Result<Map, MapError>,
+        result: Result<Map, MapFailure>,
+        notes: Vec<String>,
     ) {
         if job != self.latest_map_job {
             return;
@@ -175,18 +192,22 @@ impl App {
                     map.stats.samples,
                     map.stats.seconds
                 );
+                for note in &notes {
+                    self.status.push_str(" · ");
+                    self.status.push_str(note);
+                }
                 self.map = Some(Arc::new(map));
                 self.map_identity = Some(identity);
                 if self.map_is_current() {
                     self.start_analysis();
                 }
             }
-            Err(MapError::Cancelled) => self.status = "map build cancelled".into(),
-            Err(e) => {
+            Err(MapFailure::Cancelled) => self.status = "map build cancelled".into(),
+            Err(MapFailure::Failed(text)) => {
                 self.status = "the map build failed".into();
                 self.popup = Some(Popup::Message {
                     title: "Map build failed".into(),
-                    text: e.to_string(),
+                    text,
                 });
             }
         }

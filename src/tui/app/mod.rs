@@ -17,8 +17,8 @@ mod results;
 pub mod teach;
 
 pub use edits::Edit;
-pub use jobs::AnalysisKey;
 pub use popups::{Pending, Popup, PromptFor};
+pub use results::AnalysisKey;
 pub use results::{Design, Figures, Reference, Results, step_changes_component};
 
 use std::path::PathBuf;
@@ -28,12 +28,14 @@ use std::sync::mpsc::Sender;
 use crossterm::event::KeyEvent;
 use tui_input::Input;
 
-use super::editor::{self, Field, ScenarioDocument};
+use super::editor::{self, Field};
 use super::keymap::{Context, Keymap};
 use super::tree::TreeView;
-use ccmt_engine::jobs::{Analysis, AnalysisError, Job};
-use ccmt_engine::map::{Map, MapError, MapIdentity};
+use ccmt_engine::analysis::{Analysis, AnalysisError};
+use ccmt_engine::jobs::Job;
+use ccmt_engine::map::{Map, MapIdentity};
 use ccmt_engine::model::Model;
+use ccmt_engine::scenario::ScenarioDocument;
 
 /// Largest tree whose nodes can all be expanded at once.
 pub const EXPAND_ALL_LIMIT: usize = 1_000_000;
@@ -46,14 +48,18 @@ pub enum AppEvent {
     MapDone {
         job: u64,
         identity: MapIdentity,
-        result: Result<Map, MapError>,
+        result: Result<Map, jobs::MapFailure>,
+        /// What the cache had to say.
+        notes: Vec<String>,
     },
     AnalysisDone {
         job: u64,
         result: Result<Results, AnalysisError>,
     },
-    /// A figure computed after the analysis (importance, uncertainty, confirmation, refinement).
+    /// A figure computed after the analysis (importance, uncertainty).
     Figures(figures::FiguresEvent),
+    /// A confirmation's or a refinement's job reported.
+    Confirm(confirm::ConfirmEvent),
     Tick,
 }
 
@@ -239,9 +245,11 @@ impl App {
                 job,
                 identity,
                 result,
-            } => self.on_map_done(job, identity, result),
+                notes,
+            } => self.on_map_done(job, identity, result, notes),
             AppEvent::AnalysisDone { job, result } => self.on_analysis_done(job, result),
             AppEvent::Figures(event) => self.on_figures(event),
+            AppEvent::Confirm(event) => self.on_confirm_event(event),
         }
         self.jobs.retain(|j| !j.is_finished());
     }
@@ -282,7 +290,7 @@ pub fn size_line(model: &Model) -> String {
         "{} cells · {} points/cell · full map ≤ {}",
         model.space.regular_cells(),
         model.quadrature.samples_per_cell(),
-        ccmt_engine::model::human_bytes(m.bytes)
+        ccmt_engine::resources::human_bytes(m.bytes)
     )
 }
 

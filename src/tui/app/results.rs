@@ -6,11 +6,38 @@
 
 use std::sync::Arc;
 
-use super::{AnalysisKey, Edit, curve};
+use super::{Edit, curve};
+use ccmt_engine::analysis::Analysis;
+use ccmt_engine::bpa::BpaParams;
 use ccmt_engine::bpa::{ROOT, Tree};
-use ccmt_engine::jobs::Analysis;
+use ccmt_engine::components::StepMatrix;
 use ccmt_engine::map::Map;
+use ccmt_engine::map::MapIdentity;
 use ccmt_engine::model::Model;
+use ccmt_engine::truncation::Truncation;
+
+/// Everything an analysis depends on: the map's identity, the component matrices, the BPA's
+/// settings, the chart's horizon and the mission time. Equal keys give equal analyses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AnalysisKey {
+    pub map: MapIdentity,
+    pub matrices: Vec<StepMatrix>,
+    pub params: BpaParams,
+    pub horizon: usize,
+    pub mission_steps: usize,
+}
+
+impl AnalysisKey {
+    pub fn of(model: &Model, identity: &MapIdentity, event: usize) -> Self {
+        Self {
+            map: identity.clone(),
+            matrices: model.components.iter().map(|c| c.matrix.clone()).collect(),
+            params: model.bpa_params(event),
+            horizon: model.analysis.horizon,
+            mission_steps: model.analysis.mission_steps,
+        }
+    }
+}
 
 /// The scenario as it was when an analysis started: what exports record.
 #[derive(Debug, Clone, PartialEq)]
@@ -104,7 +131,7 @@ pub fn sequences_with_change(tree: &Tree, map: &Map) -> Vec<bool> {
 pub struct Figures {
     pub event: String,
     pub depth: usize,
-    pub truncation: f64,
+    pub truncation: Truncation,
     pub nodes: usize,
     /// Nodes whose sequence has a component change (what `ccmt run --with-events` lists).
     pub fault_sequences: usize,

@@ -1,66 +1,20 @@
-//! The BPA one depth at a time, for teaching: each level's candidates (every predecessor of
-//! a kept cell of the level before, one step further back in time from the Top Event), which
-//! are kept and which pruned because their path probability falls below ε, and the coverage
-//! growing level by level. The levels are computed here from the chain, apart from the
-//! engine's search, and walked with the keys; the kept cells of all levels are exactly the
-//! nodes of the BPA's tree (a test holds the two against each other).
+//! The BPA one depth at a time, for teaching: the levels the engine computes
+//! (`ccmt_engine::bpa::levels`: each depth's candidates, which are kept and which pruned, and
+//! the coverage growing level by level), walked with the keys.
 
 use super::{AnalysisKey, App, View};
-use ccmt_engine::markov::Chain;
+use ccmt_engine::analysis::Pipeline;
+use ccmt_engine::bpa::Level;
 
 /// The most predecessor edges a teaching walk looks at: a tree for a lecture is small, and a
 /// larger one is browsed in the tree view.
 pub const TEACH_EDGE_LIMIT: u64 = 2_000_000;
 
-/// One candidate of a level: a cell one step before a kept cell of the level before.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Candidate {
-    /// The chain state of the cell.
-    pub state: u64,
-    /// The kept candidate of the level before it steps into (`None` at depth 1: the event).
-    pub parent: Option<u32>,
-    /// Step probability `q` towards the parent (into the event at depth 1).
-    pub step: f64,
-    /// Path probability: the parent's times `q`.
-    pub path: f64,
-    /// Whether `path ≥ ε` (and > 0), so the search keeps it and goes on from it.
-    pub kept: bool,
-}
-
-/// One depth of the search.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Level {
-    pub depth: usize,
-    /// Every candidate, in decreasing path probability (ties by state).
-    pub candidates: Vec<Candidate>,
-    /// Indices into `candidates` of the kept ones, in the order of the level after's parents.
-    pub kept: Vec<u32>,
-    /// Σ path probability of the kept candidates.
-    pub kept_probability: f64,
-    /// Σ path probability over every sequence of this depth (`ε = 0`): first passage.
-    pub exact: f64,
-}
-
-impl Level {
-    pub fn pruned(&self) -> usize {
-        self.candidates.len() - self.kept.len()
-    }
-
-    /// Σ path probability of the pruned candidates: what ε costs at this depth.
-    pub fn pruned_probability(&self) -> f64 {
-        self.candidates
-            .iter()
-            .filter(|c| !c.kept)
-            .map(|c| c.path)
-            .sum()
-    }
-}
-
 /// A walk through the levels of one analysis.
 #[derive(Debug, Clone)]
 pub struct Teaching {
     pub key: AnalysisKey,
-    pub truncation: f64,
+    pub truncation: ccmt_engine::truncation::Truncation,
     pub depth: usize,
     pub levels: Vec<Level>,
     /// Levels shown so far (1 = the first).
@@ -100,87 +54,6 @@ impl Teaching {
     }
 }
 
-/// Every level of the search from Top Event `event`, to depth `depth`, keeping paths of at
-/// least `truncation`; `None` when it would look at more than `TEACH_EDGE_LIMIT` edges.
-pub fn levels(
-    chain: &Chain<'_>,
-    event: usize,
-    depth: usize,
-    truncation: f64,
-) -> Option<Vec<Level>> {
-    let keep = |p: f64| p > 0.0 && p >= truncation;
-    let exact: Vec<f64> = chain
-        .first_passage(event, depth)
-        .iter()
-        .map(|f| {
-            f.iter()
-                .enumerate()
-                .filter(|&(s, _)| chain.is_live(s))
-                .map(|(_, p)| p)
-                .sum()
-        })
-        .collect();
-    let mut edges = 0u64;
-    let mut out: Vec<Level> = Vec::new();
-    for d in 1..=depth {
-        let mut candidates = Vec::new();
-        match out.last() {
-            None => {
-                let first = chain.first_passage(event, 1);
-                for (s, &p) in first[0].iter().enumerate() {
-                    if p > 0.0 && chain.is_live(s) {
-                        candidates.push(Candidate {
-                            state: s as u64,
-                            parent: None,
-                            step: p,
-                            path: p,
-                            kept: keep(p),
-                        });
-                    }
-                }
-            }
-            Some(before) => {
-                for &k in &before.kept {
-                    let parent = before.candidates[k as usize];
-                    edges += chain.for_each_predecessor(parent.state as usize, |pred, q| {
-                        let path = parent.path * q;
-                        candidates.push(Candidate {
-                            state: pred as u64,
-                            parent: Some(k),
-                            step: q,
-                            path,
-                            kept: keep(path),
-                        });
-                    });
-                    if edges > TEACH_EDGE_LIMIT {
-                        return None;
-                    }
-                }
-            }
-        }
-        if candidates.is_empty() {
-            break;
-        }
-        candidates.sort_by(|a, b| b.path.total_cmp(&a.path).then(a.state.cmp(&b.state)));
-        let kept: Vec<u32> = (0..candidates.len() as u32)
-            .filter(|&i| candidates[i as usize].kept)
-            .collect();
-        let kept_probability = kept.iter().map(|&i| candidates[i as usize].path).sum();
-        let done = kept.is_empty();
-        out.push(Level {
-            depth: d,
-            candidates,
-            kept,
-            kept_probability,
-            exact: exact[d - 1],
-        });
-        if done {
-            break;
-        }
-    }
-    Some(out)
-}
-
 impl App {
     /// Opens the teaching view on the analysis on screen, at its first level.
     pub fn open_teaching(&mut self) {
@@ -205,9 +78,10 @@ impl App {
             scroll: 0,
             problem: None,
         };
-        match Chain::new(&map, &self.model.transitions, &self.model.top_events) {
+        let mission = self.model.analysis.mission_steps;
+        match Pipeline::new(&self.model, &map, p, mission) {
             Err(e) => teaching.problem = Some(e.to_string()),
-            Ok(chain) => match levels(&chain, p.event, p.depth, p.truncation) {
+            Ok(pipeline) => match pipeline.levels(TEACH_EDGE_LIMIT) {
                 Some(l) => teaching.levels = l,
                 None => {
                     teaching.problem = Some(format!(

@@ -328,8 +328,16 @@ fn comparison<'a>(
         ),
         (
             "K · ε".into(),
-            format!("{} · {}", r.depth, fmt_probability(r.truncation)),
-            format!("{} · {}", c.depth, fmt_probability(c.truncation)),
+            format!(
+                "{} · {}",
+                r.depth,
+                fmt_probability(r.truncation.threshold())
+            ),
+            format!(
+                "{} · {}",
+                c.depth,
+                fmt_probability(c.truncation.threshold())
+            ),
         ),
     ];
     let mut out = vec![Line::styled(

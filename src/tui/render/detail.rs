@@ -315,7 +315,7 @@ fn event_lines<'a>(model: &Model, tree: &ccmt_engine::bpa::Tree, theme: Theme) -
     out.push(Line::raw(format!(
         "  {} candidates pruned below ε = {}",
         tree.pruned,
-        fmt_probability(tree.params.truncation)
+        fmt_probability(tree.params.truncation.threshold())
     )));
     if let Some(stop) = &tree.stop {
         out.push(Line::styled(format!("  {stop}"), theme.warn()));

@@ -10,6 +10,7 @@ use ratatui::widgets::Paragraph;
 use super::{Theme, explain_note, focused};
 use crate::tui::app::{App, Focus, size_line};
 use crate::tui::editor as doc;
+use ccmt_engine::scenario::document::value_text;
 
 const NOTE: &str = "Each field is a value of the scenario file. A change to a failure probability, K or ε re-runs the BPA on the same map; a change to the dynamics, cells, dt or points rebuilds the map.";
 
@@ -60,7 +61,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
         let editing = selected && app.editor.editing.is_some();
         let value = match (&app.editor.editing, editing) {
             (Some(e), true) => format!("{}▏", e.input.value()),
-            _ => doc::value_text(&app.document.doc, &field.key),
+            _ => value_text(&app.document.doc, &field.key),
         };
         let value = if value.is_empty() && field.kind == doc::FieldKind::Span {
             format!("{} (horizon)", app.model.analysis.mission_steps)

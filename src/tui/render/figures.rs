@@ -6,7 +6,7 @@ use ratatui::text::{Line, Span};
 
 use super::Theme;
 use crate::tui::app::App;
-use ccmt_engine::jobs::Analysis;
+use ccmt_engine::analysis::Analysis;
 use ccmt_engine::model::Model;
 use ccmt_engine::report::{fmt_probability, fmt_time};
 

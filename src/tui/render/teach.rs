@@ -32,7 +32,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
     let title = format!(
         " BPA step by step · depth {shown} of K={} · ε={} ",
         t.depth,
-        fmt_probability(t.truncation)
+        fmt_probability(t.truncation.threshold())
     );
     let block = theme.block(title, focused(app, Focus::Main));
     let mut inner = block.inner(area);

@@ -93,7 +93,7 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
                 spans.push(Span::styled(
                     format!(
                         "  no sequence with probability ≥ {} within {} steps",
-                        fmt_probability(tree.params.truncation),
+                        fmt_probability(tree.params.truncation.threshold()),
                         tree.params.depth
                     ),
                     theme.good(),
@@ -169,7 +169,7 @@ fn title(app: &App) -> String {
         " Sequence tree{stale} · {} nodes · K={} ε={} · ranked by {} ",
         f.nodes,
         f.depth,
-        fmt_probability(f.truncation),
+        fmt_probability(f.truncation.threshold()),
         match app.tree.sort {
             SortOrder::Weight => "weight",
             SortOrder::Probability => "path",

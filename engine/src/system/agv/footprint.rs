@@ -1,4 +1,4 @@
-//! The car's footprints (see `map::footprint`): per cell, the controller modes its sample
+//! The car's footprints (see `system::footprint`): per cell, the controller modes its sample
 //! points visited, whether a brake force was asked for, whether the lane keeper steered, and
 //! the clearances `c` and clearances per unit of forward speed `c / u` at which the guards of
 //! the state machine were evaluated, over every RK4 stage of the step.
@@ -34,11 +34,12 @@ use std::cell::Cell as Slot;
 use super::Agv;
 use super::controller::lanes::DecisionLanes;
 use super::controller::{ControllerParams, Decision, Mode, Tuning, commanded_force};
-use super::lanes::{F, Isa, LANES, M, any, lanes};
+use super::lanewise::{F, Isa, LANES, M, any, lanes};
+use super::observer::Observer;
 use super::threshold::Threshold;
 use super::vehicle::{PSI, R, State, U, V, Y};
-use crate::map::footprint::{EditReach, Footprint, Span};
-use crate::system::SampleBatch;
+use crate::system::footprint::{EditReach, Footprint, Span};
+use crate::system::{SampleBatch, Stepping};
 
 /// Mark of each controller mode visited: bits 0 to 3 in `Mode::ALL` order.
 pub fn mode_mark(mode: Mode) -> u64 {
@@ -67,27 +68,6 @@ const GAP_MARGIN: f64 = 1e-9;
 
 /// Below this a speed or a ratio is too close to the subnormal range for the rounding bound.
 const TINY: f64 = 1e-300;
-
-/// Something shown every decision of the controller along a step.
-pub trait Observer {
-    /// False where `saw` does nothing, so that the lanes skip building its arguments.
-    const SEES: bool = true;
-    fn saw(&self, agv: &Agv, state: &State, decision: &Decision);
-
-    /// `saw` of each lane of `shown`, the same footprint as lane by lane.
-    fn saw_lanes(&self, agv: &Agv, x: &[F; 6], d: &DecisionLanes, shown: M);
-}
-
-/// Shown nothing: the plain step.
-pub struct Unobserved;
-
-impl Observer for Unobserved {
-    const SEES: bool = false;
-    #[inline(always)]
-    fn saw(&self, _: &Agv, _: &State, _: &Decision) {}
-    #[inline(always)]
-    fn saw_lanes(&self, _: &Agv, _: &[F; 6], _: &DecisionLanes, _: M) {}
-}
 
 /// Records a footprint.
 struct Recorder(Slot<Footprint>);
@@ -259,7 +239,7 @@ fn saturated_time_gaps(p: &ControllerParams, u: f64, c: f64) -> (f64, f64) {
 }
 
 /// `System::step` over a batch, recording the footprint of all its points: in lanes, or point
-/// by point where batched steps are off. A footprint is a union of what each decision showed
+/// by point as `stepping` says. A footprint is a union of what each decision showed
 /// (bits or-ed, spans widened), so the order of the decisions does not change it.
 pub fn step_batch_traced(
     agv: &Agv,
@@ -267,9 +247,10 @@ pub fn step_batch_traced(
     batch: &mut SampleBatch,
     components: &[u32],
     footprint: &mut Footprint,
+    stepping: Stepping,
 ) {
     let recorder = Recorder(Slot::new(*footprint));
-    if crate::system::batched_steps_enabled() {
+    if stepping == Stepping::Batched {
         agv.step_batch_lanes_observed(Isa::detect(), dt, batch, components, &recorder);
         *footprint = recorder.0.get();
         return;

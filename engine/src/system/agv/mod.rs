@@ -8,7 +8,9 @@
 pub mod controller;
 pub mod footprint;
 pub mod lanes;
+pub mod lanewise;
 pub mod lqr;
+pub mod observer;
 pub mod params;
 pub mod rk4;
 pub mod threshold;
@@ -17,7 +19,7 @@ pub mod vehicle;
 
 use serde::Deserialize;
 
-use self::controller::{Controller, ControllerParams, Mode, Tuning};
+use self::controller::{Controller, ControllerParams, Tuning};
 use self::lqr::LqrWeights;
 use self::params::{GRAVITY, VehicleParams};
 use self::rk4::{Substeps, rk4_step};
@@ -25,9 +27,9 @@ use self::threshold::{Brake, GapText, SpeedRange, Threshold};
 use self::vehicle::{Input, R, State, U, V, Vehicle};
 use super::{SampleBatch, System, SystemContext, parse_params};
 use crate::format::fmt_time;
-use crate::map::footprint::{EditReach, Footprint};
 use crate::scenario::de::Real;
 use crate::scenario::source::{KeyPath, Problem};
+use crate::system::footprint::{EditReach, Footprint};
 
 /// The RK4 step when a scenario gives none, s.
 pub const DEFAULT_STEP: f64 = 1.0 / 180.0;
@@ -211,13 +213,13 @@ impl Agv {
     /// about `self.step` (exactly `duration / n`) with the brake delivering `delivery`.
     #[inline]
     pub fn advance(&self, x: &mut State, duration: f64, delivery: f64) {
-        self.advance_observed(x, duration, delivery, &footprint::Unobserved);
+        self.advance_observed(x, duration, delivery, &observer::Unobserved);
     }
 
     /// `advance`, showing `observer` every decision the controller takes on the way (the
     /// same arithmetic: observing changes no bit of the result).
     #[inline]
-    pub(crate) fn advance_observed<O: footprint::Observer>(
+    pub(crate) fn advance_observed<O: observer::Observer>(
         &self,
         x: &mut State,
         duration: f64,
@@ -522,13 +524,9 @@ impl System for Agv {
         Some((dt / self.step).round().max(1.0) as u64)
     }
 
-    /// The points `lanes::LANES` at a time (`lanes.rs`), the same end states as `step`.
+    /// The points `lanewise::LANES` at a time (`lanes.rs`), the same end states as `step`.
     fn step_batch(&self, dt: f64, batch: &mut super::SampleBatch, components: &[u32]) {
-        if super::batched_steps_enabled() {
-            self.step_batch_lanes(dt, batch, components);
-        } else {
-            super::step_each(self, dt, batch, components);
-        }
+        self.step_batch_lanes(dt, batch, components);
     }
 
     fn step_batch_traced(
@@ -537,8 +535,13 @@ impl System for Agv {
         batch: &mut SampleBatch,
         components: &[u32],
         footprint: &mut Footprint,
+        stepping: super::Stepping,
     ) -> bool {
-        footprint::step_batch_traced(self, dt, batch, components, footprint);
+        footprint::step_batch_traced(self, dt, batch, components, footprint, stepping);
+        true
+    }
+
+    fn records_footprints(&self) -> bool {
         true
     }
 
@@ -610,11 +613,4 @@ impl System for Agv {
         ));
         out
     }
-}
-
-/// The mode the controller's rules choose in a state given in scenario variable order.
-pub fn mode_of(agv: &Agv, state: &[f64]) -> Mode {
-    let x = agv.order.map(|i| state[i]);
-    agv.controller
-        .mode_at(x[U], agv.controller.params.target_x - x[vehicle::X])
 }

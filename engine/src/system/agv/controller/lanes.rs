@@ -3,7 +3,7 @@
 //! steer, each with the scalar operations in their order (branches as selects), so that lanes
 //! in different modes, or switching modes within a step, get the scalar inputs bit for bit.
 
-use super::super::lanes::{F, LANES, M, clamp, lanes};
+use super::super::lanewise::{F, LANES, M, clamp, lanes};
 use super::super::params::GRAVITY;
 use super::super::threshold::Threshold;
 use super::super::vehicle::lanes::InputLanes;

@@ -5,7 +5,7 @@
 //! every lane drives straight, the general one alone when none does, both (then selected)
 //! when the lanes differ.
 
-use super::super::lanes::{F, LANES, M, all, any, clamp, lanes, select};
+use super::super::lanewise::{F, LANES, M, all, any, clamp, lanes, select};
 use super::super::params::GRAVITY;
 use super::{COS, PSI, R, SIN, U, V, Vehicle, sin_cos_small};
 

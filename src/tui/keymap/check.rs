@@ -3,7 +3,7 @@
 //! always be left (`quit` or `force_quit` has a key that no pane's own binding hides). Over
 //! popups and while typing, Ctrl-C quits whatever the keymap says.
 
-use super::keymap::{Action, Context, Key, Keymap};
+use super::{Action, Context, Key, Keymap};
 
 /// A keymap that breaks a rule, with the actions involved (the first is where to point).
 #[derive(Debug)]

@@ -7,7 +7,11 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
+mod levels;
+pub use levels::{Candidate, Level, levels};
+
 use crate::markov::Chain;
+use crate::truncation::Truncation;
 
 /// Parent of the depth-1 nodes: the Top Event itself.
 pub const ROOT: u32 = u32::MAX;
@@ -18,8 +22,9 @@ pub struct BpaParams {
     pub event: usize,
     /// Search depth `K`, in time steps.
     pub depth: usize,
-    /// Truncation `ε`: paths below it are pruned. 0 keeps every path (exponential; tests).
-    pub truncation: f64,
+    /// The truncation: candidates whose figure falls below `ε` are pruned
+    /// (`Truncation::NONE` keeps every path: exponential; tests).
+    pub truncation: Truncation,
     /// Most nodes the tree may hold.
     pub node_cap: u64,
 }
@@ -159,8 +164,8 @@ pub fn search_in(
     arena: &mut Arena,
 ) -> Tree {
     let started = Instant::now();
-    let eps = params.truncation;
-    let keep = move |p: f64| p > 0.0 && p >= eps;
+    let truncation = params.truncation;
+    let keep = move |p: f64| truncation.keeps(p);
     let exact_by_depth = chain.first_passage(params.event, params.depth);
     let ranked = chain.ranked_predecessors();
     let mut nodes = std::mem::take(&mut arena.nodes);

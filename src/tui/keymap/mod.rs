@@ -8,7 +8,9 @@ use std::fmt;
 use ccmt_engine::scenario::{KeyPath, Problem, SourceMap};
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-pub const DEFAULT_KEYMAP: &str = include_str!("../../assets/keymap.toml");
+mod check;
+
+pub const DEFAULT_KEYMAP: &str = include_str!("../../../assets/keymap.toml");
 
 /// Where an action applies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -354,7 +356,7 @@ impl Keymap {
                 named.push(action);
             }
         }
-        super::keymap_check::check(self).map_err(|problem| {
+        check::check(self).map_err(|problem| {
             // Point at the binding the file gives, else at the first one.
             let at = |a: Action| KeyPath::root().key(a.context().table()).key(a.name());
             let action = problem
