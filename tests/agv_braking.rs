@@ -1,6 +1,7 @@
 //! Straight-line braking of the two-track vehicle against the closed form: with drag and
 //! rolling resistance off, braking at `a` delivered at fraction `f` stops in `v²/(2 f a)`
-//! metres and `v/(f a)` seconds, for the paper's two decelerations and three brake states.
+//! metres and `v/(f a)` seconds, for the paper's two decelerations (-0.3 g and -0.8 g) and
+//! three brake states.
 
 use ccmt_engine::system::agv::controller::longitudinal_forces;
 use ccmt_engine::system::agv::params::{GRAVITY, VehicleParams};

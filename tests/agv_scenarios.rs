@@ -1,5 +1,7 @@
 //! The paper's two scenarios end to end through the real binary (`ccmt run --format json`),
-//! with the structural facts every report must have, and the vehicle file's loading rules.
+//! with the structural facts every report must have (ranked, path probability = the product of
+//! its steps, every fault a named event, no repair, no step inside the Top Event), and the
+//! vehicle file's loading rules.
 
 use std::path::{Path, PathBuf};
 

@@ -4,6 +4,10 @@
 //! paper's cells stops. The expectations come from the kinematics of the light brake, not from
 //! the program: a car braking at 0.3 g from speed u covers u·t − a t²/2 in a step (or u²/2a if
 //! it stops), and the 16 × 16 grid puts the last x point 0.125 m short of its cell's boundary.
+//! So 50 of the 256 points of the stopped car's cell move on each step on the paper's partition
+//! and none with `u` ∈ [0, 0.5) (`g = 1` on every standstill cell between 480 and 500 m), and the
+//! fault-free collision probability, which tends to 1 on the paper's cells, stays flat once the
+//! car is at rest.
 
 use std::path::Path;
 

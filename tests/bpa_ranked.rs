@@ -3,6 +3,9 @@
 //! and a search may reuse an arena. None of that may change a tree: each search here is
 //! compared field by field with a plain one written in this file, which visits every
 //! predecessor of the chain's unranked lists, filters by `ε` and sorts every sibling group.
+//! Proptest on random multi-configuration chains with truncations and node caps, and on
+//! synthetic chains: the same nodes bit for bit (32-byte nodes, the arena reused or not), the same
+//! edge and pruning counts, every node's depth equal to its path length.
 
 mod common;
 

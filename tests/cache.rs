@@ -1,6 +1,7 @@
-//! The map cache: reused when the inputs match, and a stale, truncated or corrupted file is
-//! detected, reported and rebuilt, never trusted; writes leave no temporary files; `--no-cache`
-//! bypasses it.
+//! The map cache: reused when the inputs match (and equal to a fresh build), a file of other
+//! inputs never read, and a stale file, every truncation and flipped bits detected, reported and
+//! rebuilt, never trusted; writes leave no temporary files; `--no-cache` neither reads nor
+//! writes it.
 
 use std::path::Path;
 

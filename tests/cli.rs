@@ -1,6 +1,9 @@
 //! The command line end to end, as a script uses it: every command on a scenario of
-//! `scenarios/`, the JSON checked against the documented schema and against numbers worked
-//! out by hand for the analytic drift scenario, exit statuses, and atomic `--output`.
+//! `scenarios/`, the JSON checked against the documented schema and against numbers worked out
+//! by hand for the analytic drift scenario (e.g. the probability of reaching the end of the track
+//! by step 5 is `1e-4 + ½·1e-3·1e-3 + ¼·(1 - 1.1e-3)·1e-4`, from the three fault histories that
+//! can; a weight from a binomial position), exit statuses, atomic `--output`, and a node cap that
+//! stops the search keeping what it found and saying so.
 
 use assert_cmd::Command;
 use serde_json::Value;

@@ -1,6 +1,9 @@
 //! Confirmation by the continuous system (semantics §10), through `ccmt run --confirm` and
-//! `ccmt forward --confirm`: where the chain is exact, its sequences are confirmed; where a
-//! scenario is built so that the chain is wrong, they are judged artifacts and the report warns.
+//! `ccmt forward --confirm`: on the whole-cell drift, where the chain is exact, its sequences are
+//! confirmed and the chain lies in the continuous interval; on a drift mapped by one midpoint per
+//! cell at 0.6 cells a step, where the chain is wrong by construction, the top sequence is judged
+//! an artifact and `run` and `forward` warn and name `ccmt refine`. The figures are the same on 1
+//! and 2 threads, and without the flag no output changes.
 
 use assert_cmd::Command;
 use serde_json::Value;

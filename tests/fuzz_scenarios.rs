@@ -1,6 +1,6 @@
 //! Structured fuzzing of the scenario reader and the engine behind it, on the stable toolchain.
 //!
-//! Three generators feed the same pipeline (read + parse + validate, then a tiny map build, a
+//! Four generators feed the same pipeline (read + parse + validate, then a tiny map build, a
 //! shallow BPA and a few steps of forward evolution on whatever is accepted):
 //!
 //! * documents assembled from the scenario vocabulary: the real tables and keys, a few wrong
@@ -19,6 +19,17 @@
 //! generating fresh cases for a number of seconds and prints how many it ran:
 //! `CCMT_FUZZ_SECONDS=1200 cargo test --release --test fuzz_scenarios -- --nocapture`.
 //! `CCMT_FUZZ_SHOW_REFUSALS=1` prints every refusal, to see what a generator produces.
+//!
+//! The record of one long run (release build, `CCMT_FUZZ_SECONDS=400` per generator, 20
+//! minutes): 1 985 024 cases with no failure: 311 552 vocabulary documents (all refused: they
+//! exercise the reader's refusals), 56 832 mutated scenarios (7 137 accepted and mapped, 4 386
+//! accepted but larger than the tiny build allows, 45 309 refused) and 1 616 640 random inputs;
+//! a second run of the drift generator alone (400 s) ran 420 352 scenarios, 324 921 of them
+//! mapped, searched and evolved (93 035 refused, every one for a Top Event band that holds no
+//! cell centre).
+//!
+//! There are no `cargo fuzz` targets: cargo-fuzz needs a nightly toolchain, which this project
+//! does not use.
 
 use std::path::Path;
 use std::sync::mpsc;

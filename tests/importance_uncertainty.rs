@@ -5,7 +5,10 @@
 //! step under a Nominal, Degraded or Failed governor (every sample point shifts by whole cells,
 //! so g is 0 or 1). P(End of track within T) is then a sum over the governor's histories, which
 //! a few lines below enumerate by dynamic programming from the scenario's own numbers, with the
-//! component matrix changed as each importance measure asks.
+//! component matrix changed as each importance measure asks: Fussell-Vesely, RAW, RRW and
+//! Birnbaum of every governor event against it. The sampled quantiles of P(TE) against the risk
+//! at the lognormal law's 5 / 50 / 95 % points; the same samples on 1 and 2 threads; a scenario
+//! without uncertain data refused.
 
 use assert_cmd::Command;
 use serde_json::Value;

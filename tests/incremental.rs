@@ -1,9 +1,15 @@
 //! The incremental rebuild after an edit against the full rebuild it replaces: for random
-//! edits of every parameter kind of the car (and of the Top Event, the start, the failure
-//! data, the tank and the drift system), the map rebuilt from the earlier map's footprints is
-//! the map a full build of the edited scenario gives, bit for bit, and so are its footprints;
-//! edits that cannot reach a cell leave it unsimulated; the footprint cache refuses what it
-//! should.
+//! edits of every parameter kind of the car (thresholds as clearances and as time gaps, the
+//! sensor range, the speed and following laws, the decelerations, each brake fraction, every
+//! tuning key, the RK4 step), on small scenarios with and without lateral sampling, of reachable
+//! and full extent, the map rebuilt from the earlier map's footprints is the map a full build of
+//! the edited scenario gives, bit for bit, and so are its footprints. Edits of the Top Event, the
+//! start and the failure data lend every row both maps share; the tank and the drift system
+//! rebuild everything and agree; the shipped baselines (at 4 × 4 points) are checked after
+//! time-gap and threshold edits. Targeted edits re-simulate only what they reach (a time gap
+//! fewer cells than followed, an LQR weight on the lane centre nothing, a brake fraction at most
+//! its state), and edits that cannot reach a cell leave it unsimulated. The footprint cache reads
+//! back what it wrote and refuses a flipped byte, a truncation and a foreign map.
 
 use std::path::Path;
 use std::sync::Arc;

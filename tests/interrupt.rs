@@ -1,6 +1,6 @@
 //! Ctrl-C and SIGTERM in a headless run: the run stops promptly, exits with 130, and leaves
-//! no output file and no cache entry behind. SIGKILL in the middle of writing a report leaves
-//! the previous file as it was.
+//! no output file and no cache entry behind. SIGKILL in the middle of writing a 140 MB report
+//! leaves the previous file as it was, and the next run replaces it whole.
 
 mod common;
 

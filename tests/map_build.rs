@@ -1,6 +1,9 @@
-//! Map building against exact answers: the quadrature on the drift system (whose `g` is known
-//! in closed form), sinks, numerical failures, a panicking simulator, determinism across thread
-//! counts, cancel, progress, and resuming a build after the component transitions grow.
+//! Map building against exact answers: the quadrature on the drift system, whose `g` is known in
+//! closed form (a shift by half a cell splits 1/2 and 1/2; a quarter with four points, 3/4 and
+//! 1/4; in 2-D the product), rows of `g` summing to 1, sinks absorbing, NaN and infinite samples
+//! counted into the numerical-failure sink, a simulator that panics on one sample failing the
+//! build with the cell, the sample and the panic's words, the same map on 1 and 2 threads, cancel,
+//! progress, and resuming a build after the component transitions grow.
 
 mod common;
 

@@ -1,10 +1,12 @@
 //! The independent oracle for the whole Markov side: chains that ccmt exports (UMB, DRN, and
 //! PRISM's explicit files) are checked by Storm (stormpy) and by scipy.sparse, which compute
-//! `P=? [F<=k "top_event"]` in every state; ccmt's own values must agree to 1e-9.
+//! `P=? [F<=k "top_event"]` in every state; ccmt's own values must agree to 1e-9. The chains:
+//! the drift scenario, the paper baseline (at k = 2 and k = 60), the tank and a seeded random
+//! chain.
 //!
 //! Needs a Python with stormpy, numpy and scipy: `CCMT_PYTHON`, or `.venv/bin/python`, which
-//! `.ci/run` makes. Without one the test says so and passes, unless `CCMT_REQUIRE_TOOLS=1`
-//! (as in CI), when it fails.
+//! `.ci/run` makes (from the pinned `tests/storm/requirements.txt`). Without one the test says so
+//! and passes, unless `CCMT_REQUIRE_TOOLS=1` (as in CI), when it fails.
 
 mod common;
 

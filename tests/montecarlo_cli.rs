@@ -1,5 +1,5 @@
-//! `ccmt simulate` end to end: the JSON schema the README documents, the same bytes on one
-//! and two threads, the text table, and bad options refused with exit status 2.
+//! `ccmt simulate` end to end: the JSON schema docs/cli.md documents, the same bytes on one
+//! and two threads, a start cell, the text table, and bad options refused with exit status 2.
 
 use assert_cmd::Command;
 use serde_json::Value;

@@ -2,8 +2,10 @@
 //! clutch slips (at an exponential time T, or at a step boundary with a fixed probability per
 //! step), then drives at 1 m/s to the end of the track at 8 m, 5.5 m away. Checked at the step
 //! boundaries, P(end by k) = P(T <= k - 5.5) = 1 - exp(-λ (k - 5.5)), or 1 - (1 - p)^(k - 6).
-//! Plain and biased sampling must both cover the truth. The chain is exact for the per-step
-//! clutch; for the exponential one it holds the discretization error the check is for.
+//! Plain and biased sampling (F = 3 and F = 0.4, with likelihood-ratio weights) must both cover
+//! the truth; a biased bystander component leaves the answer alone; biasing narrows the interval
+//! of a rare slip. The chain is exact for the per-step clutch; for the exponential one it holds
+//! the discretization error the check is for (it is half a step late).
 
 use ccmt_engine::map::{BuildControl, build_map};
 use ccmt_engine::markov::Chain;

@@ -1,9 +1,10 @@
-//! The exactness oracle of semantics §5 on random small chains: with `ε = 0`, the BPA's path
-//! probabilities of the depth-`d` nodes of each cell sum to the probability of first entering
-//! the Top Event at exactly step `d`. Three computations must agree: the BPA tree, the chain's
-//! backward products, and a dense computation written here from the table that defines the
-//! system (it never looks at the map). Forward evolution from a cell gives the same numbers as
-//! differences of the absorbed probability.
+//! The exactness oracle of semantics §5 on random small chains (proptest): with `ε = 0`, the BPA's
+//! path probabilities of the depth-`d` nodes of each cell sum to the probability of first entering
+//! the Top Event at exactly step `d`. Three computations must agree to 1e-12 relative: the BPA
+//! tree, the chain's backward products, and a dense computation written here from the table that
+//! defines the system (it never looks at the map). Forward evolution from every cell gives the
+//! same numbers as differences of the absorbed probability. The reachable map equals the full map
+//! restricted to the reachable cells.
 
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by depth and state
 

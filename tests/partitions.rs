@@ -1,7 +1,8 @@
 //! Non-uniform partitions end to end: the map on listed cells against exact fractions of the
-//! drift system, `refine` as the list it stands for, the centre rule on unequal cells, the
-//! map's identity telling partitions apart, and the oracle that a list of exactly the uniform
-//! boundaries gives the identical map and forward evolution on every shipped scenario.
+//! drift system, `refine` as the list it stands for, the centre rule on unequal cells, the map's
+//! identity telling partitions apart, the quadrature on listed cells (exact grid points, random
+//! points inside a narrow cell), and the oracle that a list of exactly the uniform boundaries
+//! gives the identical map and forward evolution on every shipped scenario.
 
 use std::path::Path;
 

@@ -1,8 +1,10 @@
 //! `ccmt refine` end to end: the answer of a coarse partition refined until it converges,
-//! against answers that do not come from the chain (a closed form for the drift cart, the
-//! continuous system's Monte Carlo for the paper's car), the refined scenario written with its
-//! comments, and the cells re-binned rather than simulated again giving the very map a fresh
-//! build gives.
+//! against answers that do not come from the chain. The 0.6 m/s drift cart, from a coarse chain 8
+//! times off, is refined to within a factor 1.5 of its closed form (enumerated histories), its
+//! cells re-binned rather than simulated again, and the written scenario (comments kept) gives,
+//! on a fresh map, the last round's figure exactly; the paper baseline is refined from 0.028 to
+//! within a factor 1.5 of the continuous car's Monte Carlo P(Collision within 40 s); a spent
+//! budget exits with 1 and still writes the scenario.
 
 use assert_cmd::Command;
 use serde_json::Value;

@@ -1,7 +1,9 @@
 //! The catalogue of bad scenarios in `tests/bad_scenarios/`: each file must be refused with
 //! exit status 2 and exactly the message on its first line (`# expect: …`, or the file
-//! `NAME.expected` for files that cannot hold a comment). Independently of the wording, a
-//! message that names a key and a line must point at a line of the file that holds that key.
+//! `NAME.expected` for files that cannot hold a comment): the file, line and column, the key,
+//! and what would be valid. Independently of the wording, a message that names a key and a line
+//! must point at a line of the file that holds that key. A 100 MB file is refused from its size
+//! before it is read.
 
 use std::path::Path;
 

@@ -1,6 +1,8 @@
 //! Scenario files into models: rate conversion, `"rest"`, time units, the Top Event's centre
 //! rule on the paper's bounds, several Top Events, several initial cells, sinks as events, and
-//! the exactness oracle on the analytic drift scenario.
+//! the exactness oracle on the analytic drift scenario (`scenarios/drift-analytic.toml`). A map's
+//! identity says what an edit invalidates: a failure probability changes nothing, a transition
+//! that was impossible only the support, and `dt`, the cells, the dynamics or the event the map.
 
 #![allow(clippy::needless_range_loop)] // parallel arrays indexed by depth and state
 

@@ -1,7 +1,10 @@
-//! A map built in shards and merged against the map a single build gives: random table chains
-//! of either extent split into every N from 1 to more shards than cells, the shards merged in
-//! any order after a round trip through their file format; every cell owned exactly once; and
-//! each way a set of shards can be wrong refused with its own error.
+//! A map built in shards and merged against the map a single build gives (proptest on random
+//! table chains of either extent): every N from 1 to more shards than cells, the shards through
+//! their file format and merged in random order, give the single build's region table, rows and
+//! counts; every cell is owned by exactly one shard. Each way a set of shards can be wrong is
+//! refused with its own error: a missing shard, a duplicate, two splits, another scenario's shard,
+//! a scenario changed since, another executable, a shard holding another share or arrivals that
+//! are not its points; every flipped byte and every truncation of a shard file is caught.
 
 mod common;
 

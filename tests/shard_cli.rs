@@ -1,8 +1,9 @@
-//! `ccmt map --shard I/N -o DIR` and `ccmt merge DIR` from the command line: the merged cache
-//! entry equals a single build's in every byte but the wall-clock figures and the checksum over
-//! them, the chain exported from it equals a single build's byte for byte, and a directory of
-//! shards that is incomplete, mixed or corrupted is refused with exit status 2 and a message
-//! that names the problem.
+//! `ccmt map --shard I/N -o DIR` and `ccmt merge DIR` from the command line, on a coarse paper
+//! baseline (reachable extent) and on the drift in full extent (40 shards for 24 cells): the
+//! merged cache entry has the single build's name and equals it in every byte but the wall-clock
+//! figures and the checksum over them, the chain exported from it equals a single build's byte
+//! for byte, and a directory of shards that is incomplete, mixed or corrupted is refused with
+//! exit status 2 and a message that names the problem, caching nothing.
 
 use std::path::{Path, PathBuf};
 

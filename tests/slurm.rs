@@ -1,10 +1,13 @@
 //! The map built across a real Slurm cluster: a private single-node cluster (munged, slurmctld
-//! and slurmd from Debian's slurm-wlm and munge, started by tests/slurm/cluster.sh in a
-//! temporary directory), the array job and the merge job `ccmt slurm --submit` writes and
-//! submits, and the merged cache entry compared with a local build's byte for byte (but for
-//! the wall-clock figures), as is the chain exported from each. The daemons are stopped
-//! whatever happens. Skipped with a message where Slurm or munge is missing or the test does
-//! not run as root; required under CCMT_REQUIRE_TOOLS=1.
+//! and slurmd from Debian's slurm-wlm and munge, started as root by tests/slurm/cluster.sh in a
+//! temporary directory), the array job and the merge job that
+//! `ccmt slurm scenarios/paper-baseline.toml --shards 4 --submit` writes and submits, and, after
+//! both complete, the merged cache entry compared with a local build's byte for byte (but for the
+//! wall-clock figures), as is the chain exported from each. The daemons are stopped whatever
+//! happens, also when the test fails. The job scripts run by hand (no Slurm) give the same map and
+//! carry the `#SBATCH` options given. Skipped with a message where Slurm or munge is missing or
+//! the test does not run as root; required under CCMT_REQUIRE_TOOLS=1 (`.ci/run` installs the two
+//! packages).
 
 mod common;
 

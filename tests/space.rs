@@ -1,7 +1,7 @@
-//! The cell space on random partitions, equal and listed: every cell's id, vector and position
-//! round-trip; values on a boundary land in the upper cell; values at `upper` land in the upper
-//! sink; binning by search over listed boundaries agrees with a count of the boundaries and, on
-//! a list equal to a uniform grid, with the grid's arithmetic.
+//! The cell space on random partitions, equal and listed (widths over six decades): every cell's
+//! id, vector and position round-trip; values on a boundary land in the upper cell; values at
+//! `upper` land in the upper sink; binning by search over listed boundaries agrees with a count of
+//! the boundaries and, on a list equal to a uniform grid, with the grid's arithmetic.
 
 use ccmt_engine::space::{
     Cell, CellSpace, ConfigId, Discrete, Position, RegionId, RegionKind, Variable,

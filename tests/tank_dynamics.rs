@@ -1,7 +1,9 @@
-//! The holdup tank's simulator against hand-worked trajectories: the flow of every
-//! configuration under every command, the hysteresis switch at ±1 m at the exact time inside a
-//! step, stuck units ignoring the commands, steps that compose exactly (no integrator), and
-//! the scenario's parameters refused with located messages.
+//! The holdup tank's simulator against hand-worked trajectories: the net flow of all 27
+//! configurations under the three commands against the truth table, the hysteresis switch
+//! at +1 m and -1 m at the exact time inside a step (an instant before it nothing has switched), a
+//! long step through several switches, stuck units ignoring the commands, steps that compose
+//! exactly (no integrator error), the annotation, and the scenario's bad parameters refused at
+//! their key, line and column.
 
 use ccmt_engine::model::Model;
 use ccmt_engine::scenario;

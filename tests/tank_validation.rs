@@ -1,20 +1,23 @@
 //! The holdup tank's chain against independent answers.
 //!
-//! 1. A closed-form bracket. Dry-out needs both pumps stuck off and the valve stuck on;
-//!    overflow needs a pump stuck on with the valve stuck off, or both pumps stuck on (the
-//!    flows of `tank_dynamics`). Both sets of states only grow with further failures, and until
-//!    a run enters one the level stays within [-1, 1] m (at +1 m the high command cannot fill,
-//!    at -1 m the low one cannot drain). Once in, the level leaves the tank: dry-out falls
-//!    2 to 4 m at 0.6 m/h (10/3 to 20/3 h), overflow rises 2 to 4 m at 0.6 or 1.2 m/h (5/3 to
-//!    20/3 h). So P(set by t - 20/3 h) <= P(event by t) <= P(set by t - 10/3 h or 5/3 h), where
-//!    P(set by s) comes from the independent exponential components alone.
-//! 2. Monte Carlo of the continuous system (`ccmt_engine::montecarlo`) at 1000 h: the chain must lie
-//!    in its interval widened by the discretization error that the convergence study of
-//!    docs/validation.md measured at the scenario's partition: at most 3.8e-5 from the
-//!    extrapolated limit over every Top Event and every 100 h; the bound used is
-//!    DISCRETIZATION = 5e-5. The interval is Wilson's
-//!    at 99.9 % rather than the report's 95 %: the test looks at three events (and at ten
-//!    times against the bracket), and one seed, fixed, must not fail one in ten correct runs.
+//! 1. A closed-form bracket for P(dry-out) and P(overflow) at 100, 200, …, 1000 h (`either` is
+//!    their sum). Dry-out needs both pumps stuck off and the valve stuck on; overflow needs a
+//!    pump stuck on with the valve stuck off, or both pumps stuck on (the flows of
+//!    `tank_dynamics`). Both sets of states only grow with further failures, and until a run
+//!    enters one the level stays within [-1, 1] m (at +1 m the high command cannot fill, at -1 m
+//!    the low one cannot drain). Once in, the level leaves the tank: dry-out falls 2 to 4 m at
+//!    0.6 m/h (10/3 to 20/3 h), overflow rises 2 to 4 m at 0.6 or 1.2 m/h (5/3 to 20/3 h). So
+//!    P(set by t - 20/3 h) <= P(event by t) <= P(set by t - 10/3 h or 5/3 h), where P(set by s)
+//!    comes from the independent exponential components alone.
+//! 2. Monte Carlo of the continuous system (`ccmt_engine::montecarlo`), 400 000 runs at 1000 h:
+//!    the chain must lie in its interval widened by the discretization error that the
+//!    convergence study of docs/validation.md measured at the scenario's partition: at most
+//!    3.8e-5 from the extrapolated limit over every Top Event and every 100 h; the bound used is
+//!    DISCRETIZATION = 5e-5. The interval is Wilson's at 99.9 % rather than the report's 95 %:
+//!    the test looks at three events (and at ten times against the bracket), and one seed,
+//!    fixed, must not fail one in ten correct runs.
+//! 3. The Monte Carlo unchanged by a coarser check grid, and `ccmt run` listing failure
+//!    sequences into each Top Event (dry-out among them).
 
 use ccmt_engine::map::{BuildControl, build_map};
 use ccmt_engine::markov::{Chain, ForwardStep};

@@ -1,5 +1,13 @@
 //! The explorer without a terminal: the app driven key by key, its jobs run for real, and the
-//! whole screen rendered to ratatui's `TestBackend`, snapshotted with insta.
+//! whole screen rendered to ratatui's `TestBackend`, snapshotted with insta (start-up, a bad
+//! value in the editor, a running job, the tree opened with its detail, the grid, help, a
+//! terminal too small). State tests: an edit of `ε` or of a failure probability re-runs the BPA
+//! without running the simulator; a new reachable configuration extends the map; a threshold
+//! edit marks the map stale; cancel; quit during a job; unsaved edits; atomic save and the
+//! changed-on-disk question; export; search; tree moves; reverse video and no colour under
+//! `NO_COLOR`. The editor refuses bad values with the very words `ccmt check` prints for the
+//! same edit in a file, and a simulator that panics fails the job with the cell, the sample and
+//! the panic's words while the explorer stays up and caches nothing.
 
 mod common;
 

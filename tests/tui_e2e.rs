@@ -1,6 +1,9 @@
 //! The explorer end to end under tmux: `tests/e2e/tui.sh` drives the real binary as a person
-//! would. It needs tmux, which `.ci/run` installs; without tmux the test says so and passes,
-//! unless `CCMT_REQUIRE_TOOLS=1` (as in CI), when it fails.
+//! would, with the project's own tmux driver (`tests/e2e/drive.sh`): open with no argument, read a
+//! node's ranges and brake state, change `ε` and see the tree change, quit with the exit status and
+//! the alternate screen left, a forced panic that restores the terminal, a resize below and back
+//! above the minimum size. It needs tmux, which `.ci/run` installs; without tmux the test says so
+//! and passes, unless `CCMT_REQUIRE_TOOLS=1` (as in CI), when it fails.
 
 mod common;
 

@@ -3,6 +3,20 @@
 //! BPA. Each figure on screen is held against a computation that does not share its code
 //! where one exists (forward evolution against weights, the engine's search against the
 //! teaching walk), and the screens are snapshotted with insta.
+//!
+//! - The kept depth-1 weights sum to the header's coverage, and its exact figure is the forward
+//!   curve at `T`; ranking by weight, path and cell.
+//! - `mission_time` typed as steps, as a time and stepped, re-running the weights on the very same
+//!   map (no rebuild).
+//! - The importance table's `R` equals the weights' `P(TE ≤ T)`, computed only while its view is
+//!   open.
+//! - The uncertainty band brackets the curve, seeded.
+//! - Confirmation: `✓` where the chain is exact (drift), `✗` with the header's warning where it
+//!   diffuses.
+//! - Refinement rounds reported, loaded and saved beside the scenario.
+//! - The step-by-step BPA keeps exactly the engine's tree (sequences, path probabilities bit for
+//!   bit, pruned counts and per-depth sums, on the drift and the paper baseline); snapshots of the
+//!   importance view and of the teaching view at 80×24.
 
 mod common;
 

@@ -1,6 +1,10 @@
-//! Weights of sequences from the initial state (semantics §8) on random small chains: the
-//! invariants that hold for every chain, and the part carried by component changes computed two
-//! ways (node by node through the tree, and by a decomposition over the time of the entry).
+//! Weights of sequences from the initial state (semantics §8) on random small chains (proptest):
+//! with `ε = 0` the depth-1 weights add up to the forward P(TE by T), every node's children weigh
+//! at most the node, and weights are bounded by P(TE by T) and by `path × (T − d + 1)`; the part
+//! entering through a component change, computed node by node through the tree and by a
+//! decomposition over the time of the entry, agrees; truncation keeps a part of each figure. On
+//! every shipped scenario the depth-1 weights add up to forward evolution to 1e-9. (A weight of
+//! the drift scenario worked out by hand from a binomial position is in `tests/cli.rs`.)
 
 mod common;
 
