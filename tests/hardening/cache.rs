@@ -142,7 +142,7 @@ fn a_resealed_cache_entry_that_breaks_its_meaning_is_rebuilt() {
         let cache = tempfile::tempdir().unwrap();
         let dir = cache.path().to_str().unwrap();
         report(Some(dir));
-        let entries = crate::common::files_under(cache.path());
+        let entries = ccmt_testkit::files_under(cache.path());
         assert_eq!(entries.len(), 1, "{}", case.name);
         let mut bytes = std::fs::read(&entries[0]).unwrap();
         let l = layout(&bytes);
@@ -172,7 +172,7 @@ fn a_huge_cache_entry_is_refused_unread() {
     let cache = tempfile::tempdir().unwrap();
     let dir = cache.path().to_str().unwrap();
     let (fresh, _) = report(Some(dir));
-    let entry = &crate::common::files_under(cache.path())[0];
+    let entry = &ccmt_testkit::files_under(cache.path())[0];
     let file = std::fs::OpenOptions::new().write(true).open(entry).unwrap();
     file.set_len(1 << 40).unwrap();
     drop(file);

@@ -10,9 +10,6 @@
 //! - `terminal`: the explorer ends when its terminal goes away or a signal arrives.
 //! - `output`: broken pipes, control characters in names, keymap files.
 
-#[path = "../common/mod.rs"]
-mod common;
-
 mod cache;
 mod output;
 mod signals;

@@ -230,7 +230,7 @@ fn a_dumb_terminal_gets_the_headless_hint() {
         .arg("--version")
         .output();
     if !script.is_ok_and(|o| o.status.success()) {
-        crate::common::tool_missing("script (util-linux) is needed for this test");
+        ccmt_testkit::tool_missing("script (util-linux) is needed for this test");
         return;
     }
     let line = format!(

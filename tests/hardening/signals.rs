@@ -75,7 +75,7 @@ const PHASES: &[Phase] = &[
     Phase {
         name: "map build",
         args: |dir| {
-            let scenario = crate::common::slow_scenario(dir);
+            let scenario = ccmt_testkit::slow_scenario(dir);
             vec![
                 "run".into(),
                 scenario.display().to_string(),
@@ -199,7 +199,7 @@ fn interrupt_in(phase: &Phase, signal: &str) {
         "{}: temporary files left: {left:?}",
         phase.name
     );
-    let cached = crate::common::files_under(cache.path());
+    let cached = ccmt_testkit::files_under(cache.path());
     assert!(
         cached.is_empty(),
         "{}: cache entries: {cached:?}",

@@ -87,7 +87,7 @@ fn a_special_file_in_place_of_a_cache_entry_is_not_read() {
     let s = "scenarios/drift-analytic.toml";
     let first = run(&["--cache-dir", cache_dir, "run", s, "--format", "csv"]);
     assert!(first.status.success());
-    let entries = crate::common::files_under(cache.path());
+    let entries = ccmt_testkit::files_under(cache.path());
     assert_eq!(entries.len(), 1);
     let entry = &entries[0];
     std::fs::remove_file(entry).unwrap();

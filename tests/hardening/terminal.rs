@@ -13,7 +13,7 @@ fn tmux_available() -> bool {
         .output()
         .is_ok_and(|o| o.status.success());
     if !ok {
-        crate::common::tool_missing(
+        ccmt_testkit::tool_missing(
             "tmux is needed for this test (Debian package tmux; .ci/run installs it)",
         );
     }

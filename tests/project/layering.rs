@@ -709,3 +709,28 @@ fn the_checker_sees_circles_through_reexports_and_ignores_comments() {
         "{problems:?}"
     );
 }
+
+/// The engine is a package of its own (`cargo package -p ccmt-engine`): every file it embeds
+/// (`include_str!`, `include_bytes!`) lies inside `engine/`.
+#[test]
+fn the_engine_embeds_no_file_outside_its_package() {
+    let engine = root().join("engine");
+    let mut files = Vec::new();
+    rust_files(&engine.join("src"), &mut files);
+    let mut problems = Vec::new();
+    for file in files {
+        let text = std::fs::read_to_string(&file).unwrap();
+        for macro_name in ["include_str!(\"", "include_bytes!(\""] {
+            for (at, _) in text.match_indices(macro_name) {
+                let rest = &text[at + macro_name.len()..];
+                let target = &rest[..rest.find('"').unwrap()];
+                let path = file.parent().unwrap().join(target);
+                let resolved = path.canonicalize().unwrap_or(path.clone());
+                if !resolved.starts_with(engine.canonicalize().unwrap()) {
+                    problems.push(format!("{}: embeds {target}", file.display()));
+                }
+            }
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}

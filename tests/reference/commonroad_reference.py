@@ -1,4 +1,4 @@
-"""Golden trajectories of an independent vehicle model for tests/agv_commonroad.rs.
+"""Golden trajectories of an independent vehicle model for engine/tests/engine/agv_commonroad.rs.
 
 The reference is the single-track model ("ST") of the CommonRoad vehicle models
 (Althoff & Würsching, "CommonRoad: Vehicle Models", 2020; PyPI package
@@ -35,7 +35,7 @@ from vehiclemodels.vehicle_dynamics_st import vehicle_dynamics_st
 HERE = pathlib.Path(__file__).resolve().parent
 ASSET = HERE.parent.parent / "assets" / "vehicles" / "lincoln-mks-2009.toml"
 
-# The cases; tests/agv_commonroad.rs uses the same numbers.
+# The cases; engine/tests/engine/agv_commonroad.rs uses the same numbers.
 V0 = 15.0  # m/s
 BRAKE_DECEL = 0.8 * 9.80665  # m/s^2
 STEER_MAX = 0.005  # rad

@@ -127,7 +127,7 @@ pub fn write(ctx: &RunContext<'_>, out: &mut dyn Write) -> std::io::Result<()> {
 /// Roughly the bytes `write` produces, known before it starts: about 144 bytes per tree node
 /// and 400 per step of a listed sequence (a step carries its cell's ranges, components and Top
 /// Event entries), measured on the paper's scenarios at depths 2 to 6, where it lands within
-/// 15 % of the written size (tests/cli.rs checks 25 %).
+/// 15 % of the written size (tests/cli/cli.rs checks 25 %).
 pub fn estimated_bytes(ctx: &RunContext<'_>) -> u64 {
     let limit = if ctx.top == 0 { usize::MAX } else { ctx.top };
     let steps: u64 = ctx

@@ -390,6 +390,8 @@ fn threshold_same(f: &Footprint, a: Threshold, b: Threshold) -> bool {
     }
 }
 
+/// The footprint the lanes record against the one recorded point by point, bit for bit, on
+/// batches of 1 to 33 points that stop at different times, and the reach of each kind of edit.
 #[cfg(test)]
 mod tests {
     use super::super::controller::ControllerParams;

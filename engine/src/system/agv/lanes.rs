@@ -203,6 +203,11 @@ impl Agv {
     }
 }
 
+/// The lanes against the scalar step: straight and lateral states, speeds across the
+/// low-speed blend and at rest, every brake delivery, fixed and time-gap thresholds; lanes in
+/// different modes that each cross a threshold within the step and lanes that stop after
+/// different numbers of RK4 steps; a batch of 1 to 16 points in another variable order: every
+/// end state bit for bit, with every instruction set the CPU runs (baseline and AVX).
 #[cfg(test)]
 mod tests {
     use super::super::controller::ControllerParams;

@@ -15,9 +15,10 @@ use crate::scenario::source::{KeyPath, Problem, SourceMap};
 pub const GRAVITY: f64 = 9.806_65;
 
 /// The paper's car, built into the binary so that the paper's scenarios load with no file. The
-/// file lives in the repository's `assets/`, beside the scenarios that name it.
-pub const LINCOLN_MKS_2009: &str =
-    include_str!("../../../../assets/vehicles/lincoln-mks-2009.toml");
+/// file lives in the engine package (`engine/assets/vehicles/`), so that the engine is a crate
+/// of its own; the repository's `assets/vehicles/` links to it, beside the scenarios that name
+/// it by that path.
+pub const LINCOLN_MKS_2009: &str = include_str!("../../../assets/vehicles/lincoln-mks-2009.toml");
 
 /// Origin the built-in parameter set is reported under.
 pub const LINCOLN_MKS_2009_ORIGIN: &str = "<built-in assets/vehicles/lincoln-mks-2009.toml>";
