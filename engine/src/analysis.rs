@@ -8,12 +8,13 @@
 
 use std::sync::atomic::AtomicBool;
 
-use crate::bpa::{self, BpaParams, Tree};
+use crate::bpa::{self, Arena, BpaParams, Stop, Tree};
 use crate::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use crate::importance::{self, ImportanceError, ImportanceTable};
 use crate::map::Map;
 use crate::markov::{Chain, ChainError, ForwardStep};
 use crate::model::Model;
+use crate::truncation::TruncationRule;
 use crate::uncertainty::{self, Uncertainty, UncertaintyError, UncertaintyRequest};
 use crate::weight::{self, WeightError, Weights};
 
@@ -64,9 +65,50 @@ impl<'a> Pipeline<'a> {
     }
 
     /// The BPA's tree (`cancel` is checked every 4096 nodes; a cancelled tree says so in its
-    /// `stop`).
+    /// `stop`). The cumulative visits of every depth come with it where they fit
+    /// (`Pipeline::visits`): a truncation by weight needs them, and by path they give the
+    /// weight the truncation pruned per depth.
     pub fn search(&self, cancel: Option<&AtomicBool>) -> Tree {
-        bpa::search(&self.chain, self.params, cancel)
+        match self.visits(cancel) {
+            Visits::Given(v) => {
+                bpa::search_in(&self.chain, self.params, Some(&v), cancel, &mut Arena::default())
+            }
+            Visits::Cancelled => Tree::stopped(self.params, Stop::Cancelled),
+            Visits::TooLarge(bytes) if self.by_weight() => {
+                Tree::stopped(self.params, Stop::VisitsTooLarge { bytes })
+            }
+            Visits::TooLarge(_) => bpa::search(&self.chain, self.params, cancel),
+        }
+    }
+
+    fn by_weight(&self) -> bool {
+        self.params.truncation.rule() == TruncationRule::Weight
+    }
+
+    /// The cumulative visits `V_{T−d}` of every depth `d` of the search (`Chain::
+    /// cumulative_visits`), when they fit: a quarter of the memory this process may use for a
+    /// truncation by weight, which needs them; 256 MiB by path, where they only report.
+    pub fn visits(&self, cancel: Option<&AtomicBool>) -> Visits {
+        let bytes = (self.params.depth as u64)
+            .saturating_mul(self.chain.state_count() as u64)
+            .saturating_mul(8);
+        let limit = if self.by_weight() {
+            crate::resources::memory_limit().map_or(u64::MAX, |l| l.bytes / 4)
+        } else {
+            256 << 20
+        };
+        if bytes > limit {
+            return Visits::TooLarge(bytes);
+        }
+        match self.chain.cumulative_visits(
+            &self.model.initial,
+            self.mission_steps,
+            self.params.depth,
+            cancel,
+        ) {
+            Some(v) => Visits::Given(v),
+            None => Visits::Cancelled,
+        }
     }
 
     /// The weights of `tree`'s nodes from the initial state within the mission time.
@@ -154,11 +196,24 @@ impl<'a> Pipeline<'a> {
         )
     }
 
-    /// The search one depth at a time, for teaching (`bpa::levels`); `None` past `edge_limit`
-    /// predecessor edges.
+    /// The search one depth at a time, for teaching (`bpa::levels`), with each candidate's
+    /// weight where the visits fit; `None` past `edge_limit` predecessor edges (or when a
+    /// truncation by weight finds no room for the visits).
     pub fn levels(&self, edge_limit: u64) -> Option<Vec<bpa::Level>> {
-        bpa::levels(&self.chain, self.params, edge_limit)
+        match self.visits(None) {
+            Visits::Given(v) => bpa::levels(&self.chain, self.params, Some(&v), edge_limit),
+            _ if self.by_weight() => None,
+            _ => bpa::levels(&self.chain, self.params, None, edge_limit),
+        }
     }
+}
+
+/// The cumulative visits of a search's depths, or why there are none.
+pub enum Visits {
+    Given(Vec<Vec<f64>>),
+    /// They would take this many bytes, more than allowed.
+    TooLarge(u64),
+    Cancelled,
 }
 
 /// Why an analysis gave no result.

@@ -366,6 +366,48 @@ impl<'a> Chain<'a> {
             .collect()
     }
 
+    /// The cumulative visits the weights of depth-`d` sequences read (semantics §8): element
+    /// `d − 1` holds, for every state, `V_{T−d}(s) = Σ_{t=0}^{T−d} π_t(s)` for `d = 1 ..= depth`,
+    /// with `π_t` forward evolution from `initial` (the Top Event absorbing) and `T` =
+    /// `mission_steps`; all zero where `T − d < 0`. One forward sweep of `T − 1` steps; `None`
+    /// when cancelled.
+    pub fn cumulative_visits(
+        &self,
+        initial: &[(Cell, f64)],
+        mission_steps: usize,
+        depth: usize,
+        cancel: Option<&std::sync::atomic::AtomicBool>,
+    ) -> Option<Vec<Vec<f64>>> {
+        let n = self.state_count();
+        let mut out = vec![Vec::new(); depth];
+        let mut p = self.distribution(initial);
+        let mut next = vec![0.0; n];
+        let mut visits = vec![0.0; n];
+        // Steps t = 0 ..= T − 1 are summed; depth d reads the sum up to t = T − d.
+        for t in 0..mission_steps {
+            if cancel.is_some_and(|c| c.load(std::sync::atomic::Ordering::Relaxed)) {
+                return None;
+            }
+            for (v, &x) in visits.iter_mut().zip(&p) {
+                *v += x;
+            }
+            let d = mission_steps - t;
+            if d <= depth {
+                out[d - 1].clone_from(&visits);
+            }
+            if t + 1 < mission_steps {
+                self.forward_step(&p, &mut next);
+                std::mem::swap(&mut p, &mut next);
+            }
+        }
+        for level in &mut out {
+            if level.is_empty() {
+                *level = vec![0.0; n];
+            }
+        }
+        Some(out)
+    }
+
     /// First-passage probabilities into Top Event `event`: element `d - 1` holds, for every
     /// state, the probability of entering the event for the first time at exactly step `d`
     /// (`d = 1 ..= depth`). Zero outside live states.

@@ -46,6 +46,9 @@ pub struct WeightCoverage {
     /// The part of `exact` on histories with a component change at any time before the entry
     /// (from the start of the mission, not only within the last `K` steps).
     pub after_component_events: f64,
+    /// Σ weight of the depth-1 candidates the truncation pruned (`kept + pruned = exact` up to
+    /// rounding), when the search weighed its candidates (`bpa::search_in` with the visits).
+    pub pruned: Option<f64>,
 }
 
 impl WeightCoverage {
@@ -154,6 +157,11 @@ pub fn weigh(
             with_component_events,
             kept_with_component_events,
             after_component_events,
+            pruned: tree
+                .coverage
+                .per_depth
+                .first()
+                .and_then(|d| d.pruned_weight),
         },
     })
 }

@@ -262,6 +262,11 @@ pub struct AnalysisArgs {
     /// Truncation ε in (0, 1] (overrides analysis.truncation).
     #[arg(long, value_name = "EPS")]
     pub truncation: Option<f64>,
+    /// What ε applies to: a sequence's path probability from its first cell (the paper's
+    /// rule), or its weight from the initial state within the mission time (overrides
+    /// analysis.truncate_by).
+    #[arg(long, value_name = "RULE", value_parser = ["path", "weight"])]
+    pub truncate_by: Option<String>,
     /// Most tree nodes (overrides analysis.node_cap).
     #[arg(long, value_name = "N")]
     pub node_cap: Option<u64>,

@@ -257,7 +257,7 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                     }
                     // The previous tree is dropped (or recycled) outside the timing.
                     let t = Instant::now();
-                    let tree = bpa::search_in(c, params, Some(&INTERRUPTED), &mut arena);
+                    let tree = bpa::search_in(c, params, None, Some(&INTERRUPTED), &mut arena);
                     times.push(t.elapsed().as_secs_f64());
                     if interrupted() {
                         return Err(ExitError::Interrupted);

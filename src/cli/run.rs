@@ -6,7 +6,8 @@ use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use ccmt_engine::importance::ImportanceError;
-use ccmt_engine::model::{self, Model, Span, check_depth, check_mission};
+use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation_rule};
+use ccmt_engine::truncation::Truncation;
 use ccmt_engine::montecarlo::Start;
 use ccmt_engine::report::{self, Confirmed, Rank, RunContext, SequenceFilter};
 use ccmt_engine::uncertainty::{UncertaintyError, UncertaintyRequest};
@@ -184,13 +185,14 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, ExitError
         None => a.depth,
         Some(d) => check_depth(d).map_err(|e| ExitError::Input(format!("--depth {e}")))?,
     };
-    let truncation = match args.truncation {
-        None => a.truncation,
-        Some(e) => a
-            .truncation
-            .with_threshold(e)
-            .map_err(|e| ExitError::Input(format!("--truncation {e}")))?,
+    let rule = match &args.truncate_by {
+        None => a.truncation.rule(),
+        Some(name) => check_truncation_rule(name)
+            .map_err(|e| ExitError::Input(format!("--truncate-by {e}")))?,
     };
+    let threshold = args.truncation.unwrap_or(a.truncation.threshold());
+    let truncation = Truncation::new(rule, threshold)
+        .map_err(|e| ExitError::Input(format!("--truncation {e}")))?;
     let node_cap = match args.node_cap {
         None => a.node_cap,
         Some(0) => return Err(ExitError::Input("--node-cap must be at least 1".into())),

@@ -23,7 +23,12 @@ pub enum FieldKind {
     /// A span of time: a whole number of steps, or a time with its unit (`"40 s"`), stepped
     /// by about a tenth of its steps.
     Span,
+    /// One of a few names (a string in the file), stepped through them in turn.
+    Choice(&'static [&'static str]),
 }
+
+/// The rules `analysis.truncate_by` offers.
+pub const TRUNCATION_RULES: &[&str] = &["path", "weight"];
 
 /// One editable value of the document.
 #[derive(Debug, Clone, PartialEq)]
@@ -220,6 +225,14 @@ pub fn fields(doc: &DocumentMut, model: &Model) -> Vec<Field> {
             FieldKind::Span,
             true,
         ));
+        // Always offered too: absent, it is "path".
+        out.push(field(
+            k.key("truncate_by"),
+            "Analysis",
+            "truncate_by",
+            FieldKind::Choice(TRUNCATION_RULES),
+            true,
+        ));
         for (key, kind) in [
             ("depth", FieldKind::Integer),
             ("truncation", FieldKind::Probability),
@@ -362,6 +375,11 @@ pub fn parse_input(kind: FieldKind, text: &str) -> Result<Value, String> {
         return Err("type a value".into());
     }
     match kind {
+        FieldKind::Choice(names) => names
+            .iter()
+            .find(|n| **n == t.trim_matches('"'))
+            .map(|n| Value::from(n.to_string()))
+            .ok_or_else(|| format!("`{t}`: give one of {}", names.join(", "))),
         FieldKind::Span => {
             let cleaned = t.replace('_', "");
             if let Ok(n) = cleaned.parse::<i64>() {
@@ -417,8 +435,8 @@ pub fn step_by(x: f64, by: f64, up: bool) -> Value {
 /// The value one step up (`up`) or down from `x`.
 pub fn step(kind: FieldKind, x: f64, up: bool) -> Value {
     match kind {
-        // Lists are typed, not stepped; the value stays.
-        FieldKind::List => float_value(x),
+        // Lists are typed, not stepped; the value stays; a choice steps by name (`step_choice`).
+        FieldKind::List | FieldKind::Choice(_) => float_value(x),
         FieldKind::Integer => Value::from(x as i64 + if up { 1 } else { -1 }),
         FieldKind::Span => {
             let by = ((x / 10.0).round() as i64).max(1);
@@ -444,6 +462,18 @@ pub fn step(kind: FieldKind, x: f64, up: bool) -> Value {
             float_value(round_significant(next, 12))
         }
     }
+}
+
+/// The next (`up`) or previous name of a choice after `current`, round the list; the first for
+/// a value that is none of them.
+pub fn step_choice(names: &[&str], current: &str, up: bool) -> Value {
+    let n = names.len();
+    let next = match names.iter().position(|&c| c == current) {
+        Some(i) if up => (i + 1) % n,
+        Some(i) => (i + n - 1) % n,
+        None => 0,
+    };
+    Value::from(names[next].to_string())
 }
 
 /// A float as a TOML value, written the way a person would: `1e-7`, `0.25`, `20.0`.

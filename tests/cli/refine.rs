@@ -159,9 +159,10 @@ fn a_spent_budget_says_so_and_still_writes_the_scenario() {
 }
 
 /// The paper's 1.3 s design, refined from its 4 m/s × 4 m cells for P(Collision within 40 s).
-/// The continuous car's own figure is 8.66e-6, 95 % interval [8.38e-6, 8.95e-6]: 40 000
-/// trajectories of the vehicle model with failure bias 1e4, `ccmt simulate
-/// scenarios/paper-baseline.toml --runs 40000 --bias 1e4 --horizon 40` (docs/validation.md).
+/// The continuous car's own figure, a golden value from the simulator (not the chain), is
+/// 8.66e-6, 95 % interval [8.38e-6, 8.95e-6]: 40 000 trajectories of the vehicle model with
+/// failure bias 1e4; regenerate with `ccmt simulate scenarios/paper-baseline.toml --runs 40000
+/// --bias 1e4 --horizon 40` (docs/validation.md).
 /// The coarse chain is off by three orders of magnitude; the refined one must end within a
 /// factor 1.5 of it.
 #[test]

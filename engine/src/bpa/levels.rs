@@ -5,8 +5,9 @@
 //! against each other: the kept candidates of all levels are exactly the nodes of the tree
 //! (a test checks it bit for bit).
 
-use super::BpaParams;
+use super::{BpaParams, Visits};
 use crate::markov::Chain;
+use crate::truncation::TruncationRule;
 
 /// One candidate of a level: a cell one step before a kept cell of the level before.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -19,7 +20,10 @@ pub struct Candidate {
     pub step: f64,
     /// Path probability: the parent's times `q`.
     pub path: f64,
-    /// Whether `path ≥ ε` (and > 0), so the search keeps it and goes on from it.
+    /// Weight from the initial state within the mission time, when the visits were given.
+    pub weight: Option<f64>,
+    /// Whether the truncation keeps it (its path probability or weight at least `ε`, and
+    /// above 0), so the search goes on from it.
     pub kept: bool,
 }
 
@@ -53,10 +57,28 @@ impl Level {
 }
 
 /// Every level of the search of `params`, to its depth; `None` when it would look at more
-/// than `edge_limit` predecessor edges.
-pub fn levels(chain: &Chain<'_>, params: BpaParams, edge_limit: u64) -> Option<Vec<Level>> {
+/// than `edge_limit` predecessor edges. `visits` (as `search_in` takes them) give each
+/// candidate's weight; a truncation by weight needs them.
+pub fn levels(
+    chain: &Chain<'_>,
+    params: BpaParams,
+    visits: Option<&Visits>,
+    edge_limit: u64,
+) -> Option<Vec<Level>> {
     let (event, depth) = (params.event, params.depth);
-    let keep = |p: f64| params.truncation.keeps(p);
+    let by_weight = params.truncation.rule() == TruncationRule::Weight;
+    assert!(
+        !by_weight || visits.is_some(),
+        "a truncation by weight needs the visits"
+    );
+    let weight = |d: usize, state: usize, path: f64| visits.map(|v| path * v[d - 1][state]);
+    let keep = |d: usize, state: usize, path: f64| {
+        params.truncation.keeps(if by_weight {
+            weight(d, state, path).unwrap_or(0.0)
+        } else {
+            path
+        })
+    };
     let exact: Vec<f64> = chain
         .first_passage(event, depth)
         .iter()
@@ -82,7 +104,8 @@ pub fn levels(chain: &Chain<'_>, params: BpaParams, edge_limit: u64) -> Option<V
                             parent: None,
                             step: p,
                             path: p,
-                            kept: keep(p),
+                            weight: weight(1, s, p),
+                            kept: keep(1, s, p),
                         });
                     }
                 }
@@ -97,7 +120,8 @@ pub fn levels(chain: &Chain<'_>, params: BpaParams, edge_limit: u64) -> Option<V
                             parent: Some(k),
                             step: q,
                             path,
-                            kept: keep(path),
+                            weight: weight(d, pred, path),
+                            kept: keep(d, pred, path),
                         });
                     });
                     if edges > edge_limit {

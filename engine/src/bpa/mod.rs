@@ -11,7 +11,7 @@ mod levels;
 pub use levels::{Candidate, Level, levels};
 
 use crate::markov::Chain;
-use crate::truncation::Truncation;
+use crate::truncation::{Truncation, TruncationRule};
 
 /// Parent of the depth-1 nodes: the Top Event itself.
 pub const ROOT: u32 = u32::MAX;
@@ -74,6 +74,10 @@ pub enum Stop {
         depth: usize,
     },
     Cancelled,
+    /// A truncation by weight needs the cumulative visits of every depth, which would not fit.
+    VisitsTooLarge {
+        bytes: u64,
+    },
 }
 
 impl std::fmt::Display for Stop {
@@ -84,17 +88,25 @@ impl std::fmt::Display for Stop {
                 "the search stopped at the node cap of {cap} nodes while expanding depth {depth}; the tree is incomplete (raise analysis.node_cap or the truncation)"
             ),
             Stop::Cancelled => f.write_str("the search was cancelled; the tree is incomplete"),
+            Stop::VisitsTooLarge { bytes } => write!(
+                f,
+                "a truncation by weight reads the cumulative visits of every depth, about {} here, more than this process may use; the tree is empty (lower the depth, or truncate by path)",
+                crate::resources::human_bytes(*bytes)
+            ),
         }
     }
 }
 
-/// Total path probability at one depth: kept by the search, and exact (`ε = 0`).
+/// Total path probability at one depth: kept by the search, and exact (`ε = 0`); and, when
+/// the search was given the cumulative visits, the weight of the candidates it pruned there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DepthCoverage {
     pub depth: usize,
     pub nodes: u64,
     pub kept: f64,
     pub exact: f64,
+    /// Σ weight of the candidates pruned at this depth (whose parents were kept).
+    pub pruned_weight: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -151,21 +163,46 @@ impl Arena {
     }
 }
 
-/// Runs the BPA. `cancel` is checked every 4096 nodes.
+/// The cumulative visits of every depth (`Chain::cumulative_visits`): what turns a candidate's
+/// path probability into its weight, `path × V_{T−d}(state)`.
+pub type Visits = [Vec<f64>];
+
+/// Runs the BPA by path probability. `cancel` is checked every 4096 nodes.
 pub fn search(chain: &Chain<'_>, params: BpaParams, cancel: Option<&AtomicBool>) -> Tree {
-    search_in(chain, params, cancel, &mut Arena::default())
+    search_in(chain, params, None, cancel, &mut Arena::default())
 }
 
-/// `search` with its buffers taken from `arena`; the tree is the same.
+/// The BPA with its buffers taken from `arena`. `visits` (one vector per depth, from
+/// `Chain::cumulative_visits`) gives every candidate's weight: a truncation by weight needs
+/// them; by path probability they only add the pruned weight per depth to the coverage.
 pub fn search_in(
     chain: &Chain<'_>,
     params: BpaParams,
+    visits: Option<&Visits>,
     cancel: Option<&AtomicBool>,
     arena: &mut Arena,
 ) -> Tree {
     let started = Instant::now();
     let truncation = params.truncation;
+    let by_weight = truncation.rule() == TruncationRule::Weight;
+    assert!(
+        !by_weight || visits.is_some_and(|v| v.len() >= params.depth),
+        "a truncation by weight needs the cumulative visits of every depth"
+    );
     let keep = move |p: f64| truncation.keeps(p);
+    // The weight of a candidate at depth d (1-based) in `state` with path probability `path`.
+    let weight = move |d: usize, state: u32, path: f64| -> f64 {
+        visits.map_or(0.0, |v| path * v[d - 1][state as usize])
+    };
+    // The figure the truncation reads.
+    let figure = move |d: usize, state: u32, path: f64| -> f64 {
+        if by_weight {
+            weight(d, state, path)
+        } else {
+            path
+        }
+    };
+    let mut pruned_weight = vec![0.0; params.depth];
     let exact_by_depth = chain.first_passage(params.event, params.depth);
     let ranked = chain.ranked_predecessors();
     let mut nodes = std::mem::take(&mut arena.nodes);
@@ -180,10 +217,11 @@ pub fn search_in(
     for (s, &p) in first.iter().enumerate() {
         if p > 0.0 && chain.is_live(s) {
             edges += 1;
-            if keep(p) {
+            if keep(figure(1, s as u32, p)) {
                 nodes.push(Node::new(s as u32, ROOT, p, p));
             } else {
                 pruned += 1;
+                pruned_weight[0] += weight(1, s as u32, p);
             }
         }
     }
@@ -225,20 +263,38 @@ pub fn search_in(
                 break 'levels;
             }
             // The children go straight to the end of the array, in the order of the ranked
-            // list: decreasing path probability, so the first one below `ε` ends the list.
+            // list: decreasing path probability, so by path the first one below `ε` ends the
+            // list; by weight every candidate is weighed.
             let first = nodes.len();
             let (preds, qs) = ranked.of(parent.state as usize);
             let from = parent.path_probability;
-            let children = qs.iter().take_while(|&&q| keep(from * q)).count();
-            // Written in one pass over slices of known length: no capacity check per node.
-            nodes.extend(
-                preds[..children]
-                    .iter()
-                    .zip(&qs[..children])
-                    .map(|(&pred, &q)| Node::new(pred, i, q, from * q)),
-            );
+            if by_weight {
+                for (&pred, &q) in preds.iter().zip(qs) {
+                    let w = weight(depth, pred, from * q);
+                    if keep(w) {
+                        nodes.push(Node::new(pred, i, q, from * q));
+                    } else {
+                        pruned += 1;
+                        pruned_weight[depth - 1] += w;
+                    }
+                }
+            } else {
+                let children = qs.iter().take_while(|&&q| keep(from * q)).count();
+                // Written in one pass over slices of known length: no capacity check per node.
+                nodes.extend(
+                    preds[..children]
+                        .iter()
+                        .zip(&qs[..children])
+                        .map(|(&pred, &q)| Node::new(pred, i, q, from * q)),
+                );
+                pruned += (preds.len() - children) as u64;
+                if visits.is_some() {
+                    for (&pred, &q) in preds[children..].iter().zip(&qs[children..]) {
+                        pruned_weight[depth - 1] += weight(depth, pred, from * q);
+                    }
+                }
+            }
             edges += preds.len() as u64;
-            pruned += (preds.len() - children) as u64;
             // Two `q`s can give the same path probability after rounding; the tie then goes
             // to the lower state, which the list's order need not give.
             if !siblings_sorted(&nodes[first..]) {
@@ -265,7 +321,12 @@ pub fn search_in(
         levels.pop();
     }
 
-    let coverage = coverage(chain, &kept, &exact_by_depth);
+    let mut coverage = coverage(chain, &kept, &exact_by_depth);
+    if visits.is_some() {
+        for d in &mut coverage.per_depth {
+            d.pruned_weight = Some(pruned_weight[d.depth - 1]);
+        }
+    }
     Tree {
         params,
         nodes,
@@ -380,6 +441,7 @@ fn coverage(chain: &Chain<'_>, kept: &Kept, exact_by_depth: &[Vec<f64>]) -> Cove
             depth: d + 1,
             nodes: kept.nodes.get(d).copied().unwrap_or(0),
             kept: kept.probability.get(d).copied().unwrap_or(0.0),
+            pruned_weight: None,
             exact: f
                 .iter()
                 .enumerate()
@@ -396,6 +458,25 @@ fn coverage(chain: &Chain<'_>, kept: &Kept, exact_by_depth: &[Vec<f64>]) -> Cove
 }
 
 impl Tree {
+    /// A tree without nodes, its search stopped before it began (why: `stop`).
+    pub fn stopped(params: BpaParams, stop: Stop) -> Self {
+        Tree {
+            params,
+            nodes: Vec::new(),
+            roots: 0..0,
+            levels: vec![0..0],
+            stop: Some(stop),
+            edges_examined: 0,
+            pruned: 0,
+            coverage: Coverage {
+                kept: 0.0,
+                exact: 0.0,
+                per_depth: Vec::new(),
+            },
+            seconds: 0.0,
+        }
+    }
+
     /// Node indices ranked by path probability (highest first); ties by depth, then by the
     /// sequence's states from its start cell on, so the ranking depends only on the tree's
     /// content, not on the order the search built it in.

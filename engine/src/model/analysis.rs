@@ -5,7 +5,7 @@ use super::time::{Span, TimeUnit};
 use crate::scenario::de::SpanText;
 use crate::scenario::doc::AnalysisDoc;
 use crate::scenario::source::{KeyPath, Problem};
-use crate::truncation::Truncation;
+use crate::truncation::{Truncation, TruncationRule};
 
 /// Default cap on BPA tree nodes.
 pub const DEFAULT_NODE_CAP: u64 = 10_000_000;
@@ -26,6 +26,16 @@ pub fn check_depth(depth: i64) -> Result<usize, String> {
             u16::MAX
         ))
     }
+}
+
+/// The rule of the truncation, by its name, checked. The message follows the value's name
+/// ("truncate_by `weights` is not a rule; …").
+pub fn check_truncation_rule(name: &str) -> Result<TruncationRule, String> {
+    TruncationRule::from_name(name).ok_or_else(|| {
+        format!(
+            "`{name}` is not a rule; give \"path\" (path probability from the sequence's first cell) or \"weight\" (weight from the initial state within the mission time)"
+        )
+    })
 }
 
 /// The mission time in whole steps of `dt` seconds, checked: from 1 to `MAX_HORIZON` steps.
@@ -54,7 +64,12 @@ pub(super) fn analysis(doc: &AnalysisDoc, dt: f64, unit: TimeUnit) -> Result<Ana
     let key = KeyPath::root().key("analysis");
     let depth =
         check_depth(doc.depth).map_err(|e| Problem::new(key.key("depth"), format!("depth {e}")))?;
-    let truncation = Truncation::by_path(doc.truncation.value)
+    let rule = match &doc.truncate_by {
+        None => TruncationRule::Path,
+        Some(name) => check_truncation_rule(name)
+            .map_err(|e| Problem::new(key.key("truncate_by"), format!("truncate_by {e}")))?,
+    };
+    let truncation = Truncation::new(rule, doc.truncation.value)
         .map_err(|e| Problem::new(key.key("truncation"), format!("truncation {e}")))?;
     let cap = doc.node_cap.unwrap_or(DEFAULT_NODE_CAP as i64);
     if cap < 1 {

@@ -18,7 +18,9 @@ mod variables;
 use std::path::Path;
 use std::sync::Arc;
 
-pub use analysis::{DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission};
+pub use analysis::{
+    DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission, check_truncation_rule,
+};
 pub use memory::{MemoryEstimate, estimate_memory};
 pub use quadrature::MAX_SAMPLES_PER_CELL;
 pub use time::{Span, TimeUnit};

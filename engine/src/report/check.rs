@@ -157,9 +157,10 @@ pub fn text(model: &Model) -> String {
     let a = model.analysis;
     let _ = writeln!(
         out,
-        "Analysis     depth {}, truncation {}, node cap {}, chart horizon {} steps",
+        "Analysis     depth {}, truncation {} by {}, node cap {}, chart horizon {} steps",
         a.depth,
         fmt_probability(a.truncation.threshold()),
+        a.truncation.rule().figure(),
         a.node_cap,
         a.horizon
     );

@@ -23,6 +23,7 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
         "top_event": ctx.event_name(),
         "depth": tree.params.depth,
         "truncation": tree.params.truncation.threshold(),
+        "truncate_by": tree.params.truncation.rule().name(),
         "node_cap": tree.params.node_cap,
         "complete": tree.is_complete(),
         "stopped": tree.stop.as_ref().map(ToString::to_string),
@@ -46,6 +47,8 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
             "with_component_events": w.with_component_events,
             "kept_with_component_events": w.kept_with_component_events,
             "after_component_events": w.after_component_events,
+            "pruned": w.pruned,
+            "pruned_by_depth": tree.coverage.per_depth.iter().map(|d| d.pruned_weight).collect::<Vec<_>>(),
             "conditional_sum": {
                 "kept": tree.coverage.kept,
                 "exact": tree.coverage.exact,

@@ -55,9 +55,10 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
     );
     let _ = writeln!(
         out,
-        "BPA        depth {}, truncation {}: {} nodes, {} pruned, {:.3} s",
+        "BPA        depth {}, truncation {} by {}: {} nodes, {} pruned, {:.3} s",
         t.params.depth,
         fmt_probability(t.params.truncation.threshold()),
+        t.params.truncation.rule().figure(),
         t.nodes.len(),
         t.pruned,
         t.seconds
@@ -72,12 +73,25 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
         ctx.event_name(),
         fmt_probability(w.exact),
     );
-    let _ = writeln!(
-        out,
-        "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%)",
-        fmt_probability(w.kept),
-        100.0 * w.fraction()
-    );
+    match w.pruned {
+        Some(pruned) => {
+            let _ = writeln!(
+                out,
+                "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%); the truncation pruned {}",
+                fmt_probability(w.kept),
+                100.0 * w.fraction(),
+                fmt_probability(pruned),
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%)",
+                fmt_probability(w.kept),
+                100.0 * w.fraction()
+            );
+        }
+    }
     let _ = writeln!(
         out,
         "Faults     {} of it enters through a sequence of at most {} steps with a component change; the tree keeps {} of that ({:.4}%); {} follows a component change at any time",
@@ -207,7 +221,8 @@ fn tree(ctx: &RunContext<'_>, out: &mut String) {
     if t.nodes.is_empty() {
         let _ = writeln!(
             out,
-            "  (no sequence reaches the Top Event with probability >= {} within {} steps)",
+            "  (no sequence reaches the Top Event with {} >= {} within {} steps)",
+            t.params.truncation.rule().figure(),
             fmt_probability(t.params.truncation.threshold()),
             t.params.depth
         );

@@ -129,6 +129,8 @@ pub struct TopEventDoc {
 pub struct AnalysisDoc {
     pub depth: i64,
     pub truncation: Real,
+    /// What the truncation's threshold applies to: `"path"` (the default) or `"weight"`.
+    pub truncate_by: Option<String>,
     pub node_cap: Option<i64>,
     /// Steps of forward evolution the explorer's chart shows.
     pub horizon: Option<i64>,

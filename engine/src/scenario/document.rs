@@ -164,7 +164,7 @@ pub fn value_number(doc: &DocumentMut, key: &KeyPath) -> Option<f64> {
 
 /// Optional keys a scenario may leave out that an edit may add to their table (which must
 /// exist): typing a mission time, say, in a scenario that gives none.
-const INSERTABLE: &[&str] = &["mission_time"];
+const INSERTABLE: &[&str] = &["mission_time", "truncate_by"];
 
 /// Replaces the value at a key path, keeping its comments and spacing; an absent optional key
 /// (`INSERTABLE`) is added to its table, any other absent key refused.

@@ -438,6 +438,11 @@ fn the_time_gap_designs_against_faults() {
             }
         }
     }
+    // Golden values, read from this test's own trajectories (the simulator's, not the chain's)
+    // and checked against the closed forms above where one exists: the last fatal boundary of
+    // a Major fault (46, 45) and where a Minor fault stops the 2 s design (499.5 m). The test
+    // prints them; regenerate with
+    // `cargo test -p ccmt-engine --test engine agv_time_gap -- --nocapture`.
     for (file, minor_stop, last_fatal) in [(BASELINE, None, 46), (MODIFIED, Some(499.5), 45)] {
         let model = load(file);
         let mut modes = Vec::new();

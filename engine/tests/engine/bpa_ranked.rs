@@ -167,10 +167,10 @@ fn a_recycled_arena_gives_the_fresh_tree() {
         ..deep
     };
     let mut arena = Arena::default();
-    let big = bpa::search_in(&chain, deep, None, &mut arena);
+    let big = bpa::search_in(&chain, deep, None, None, &mut arena);
     let big_len = big.nodes.len();
     arena.recycle(big);
-    let small = bpa::search_in(&chain, shallow, None, &mut arena);
+    let small = bpa::search_in(&chain, shallow, None, None, &mut arena);
     assert!(small.nodes.len() < big_len, "the second tree is smaller");
     let fresh = bpa::search(&chain, shallow, None);
     assert_eq!(small.nodes, fresh.nodes);

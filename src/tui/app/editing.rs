@@ -37,6 +37,13 @@ impl App {
             ));
             return;
         }
+        if let editor::FieldKind::Choice(names) = field.kind {
+            let current = document::value_text(&self.document.doc, &field.key);
+            let current = if current.is_empty() { names[0] } else { &current };
+            let value = editor::step_choice(names, current, up);
+            self.accept(&field, value);
+            return;
+        }
         let x = match document::value_number(&self.document.doc, &field.key) {
             Some(x) => x,
             // A mission time given as a time ("60 s"), or left to the horizon: its steps.

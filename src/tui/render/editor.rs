@@ -63,7 +63,10 @@ pub fn render(frame: &mut Frame<'_>, app: &mut App, theme: Theme, area: Rect) {
             (Some(e), true) => format!("{}▏", e.input.value()),
             _ => value_text(&app.document.doc, &field.key),
         };
-        let value = if value.is_empty() && field.kind == doc::FieldKind::Span {
+        let value = if let (true, doc::FieldKind::Choice(names)) = (value.is_empty(), field.kind) {
+            // Absent, a choice is its first name (the default).
+            names[0].to_string()
+        } else if value.is_empty() && field.kind == doc::FieldKind::Span {
             format!("{} (horizon)", app.model.analysis.mission_steps)
         } else {
             value
