@@ -193,3 +193,92 @@ fn confirmation_is_reproducible_on_any_thread_count() {
     };
     assert_eq!(run("1"), run("2"));
 }
+
+/// On the paper's car with failure biasing, a sequence no unconditional run hit is bounded by a
+/// zero count in RUNS runs times the weight a hit would have carried, which biasing makes about
+/// `1/F`: a run entering the Top Event has changed the brake once (the nominal car stops), so
+/// its weight is `r^k / F` for the `k < T` boundaries it stayed Normal, with
+/// `r = (1 − 4e-7) / (1 − 4e-7 F)` (the brake leaves Normal with 2e-7 to each fault state per
+/// step, and neither fault state is left). Every verdict follows the rule of semantics §10 from
+/// the figures printed with it, and the warning's share is that of the judged sequences.
+#[test]
+fn a_sequence_nobody_hit_is_bounded_at_the_weight_a_hit_would_carry() {
+    let runs = 2000.0;
+    let (v, stderr) = ccmt(&[
+        "run",
+        "scenarios/paper-baseline.toml",
+        "--format",
+        "json",
+        "--with-events",
+        "--confirm",
+        "2000",
+    ]);
+    let c = &v["confirmation"];
+    let bias = c["bias"].as_f64().unwrap();
+    let factor = c["factor"].as_f64().unwrap();
+    let min_hits = c["min_hits"].as_u64().unwrap();
+    let mission = v["mission_steps"].as_u64().unwrap() as i32;
+    let leave = 4e-7;
+    let r = (1.0 - leave) / (1.0 - leave * bias);
+    let (least, most) = (1.0 / bias, r.powi(mission) / bias);
+    let z2 = 1.959_963_984_540_054_f64.powi(2);
+    let zero_count = z2 / (runs + z2);
+    let sequences = v["sequences"].as_array().unwrap();
+    assert!(!sequences.is_empty());
+    let (mut judged, mut artifacts, mut unhit) = (0.0, 0.0, 0);
+    for s in sequences {
+        let conf = &s["confirmation"];
+        let (u, k) = (&conf["unconditional"], &conf["conditional"]);
+        let f = |x: &Value, key: &str| x[key].as_f64().unwrap();
+        for check in [u, k] {
+            assert!(
+                0.0 <= f(check, "low") && f(check, "low") <= f(check, "high"),
+                "{s}"
+            );
+            assert!(f(check, "high") <= 1.0, "{s}");
+        }
+        if u["hits"] == 0 {
+            unhit += 1;
+            let high = f(u, "high");
+            assert!(
+                high >= zero_count * least * (1.0 - 1e-9)
+                    && high <= zero_count * most * (1.0 + 1e-9),
+                "a sequence with no hit is bounded at {high}, not within [{}, {}] (a zero count of {runs} runs times the weight of a run with one brake fault)",
+                zero_count * least,
+                zero_count * most
+            );
+        }
+        let weight = s["weight"].as_f64().unwrap();
+        let path = s["path_probability"].as_f64().unwrap();
+        let hits = |x: &Value| x["hits"].as_u64().unwrap();
+        let expected = if weight > factor * f(u, "high") || path > factor * f(k, "high") {
+            "artifact"
+        } else if hits(u) >= min_hits
+            && weight * factor >= f(u, "low")
+            && !(hits(k) >= min_hits && path * factor < f(k, "low"))
+        {
+            "confirmed"
+        } else {
+            "inconclusive"
+        };
+        assert_eq!(conf["verdict"], expected, "{s}");
+        judged += weight;
+        if expected == "artifact" {
+            artifacts += weight;
+        }
+    }
+    assert!(unhit > 0, "the check covers sequences nobody hit");
+    let w = c["largest_weight"].as_f64().unwrap();
+    assert!(least <= w && w <= most, "{w} outside [{least}, {most}]");
+    let share = c["artifact_share"].as_f64().unwrap();
+    assert!((share - artifacts / judged).abs() < 1e-12, "{share}");
+    if share > 0.1 {
+        assert!(
+            stderr.contains(&format!(
+                "carry {:.1}% of the judged sequences' weight",
+                100.0 * share
+            )),
+            "{stderr}"
+        );
+    }
+}

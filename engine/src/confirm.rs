@@ -14,9 +14,15 @@
 //!   the weighted share of runs credited to it. One set of runs checks every listed sequence at
 //!   once, and lists the frequent entry sequences the tree does not hold.
 //!
+//! Intervals: Wilson's score interval, on the effective number of runs when the credits are
+//! weighted (`montecarlo::interval::weighted`, as `ccmt simulate` reports), so never outside
+//! `[0, 1]`. A check with no hit has the upper end of a zero count in `runs` runs times the
+//! largest weight a run that entered the Top Event carried (a hit of the check would have
+//! carried about as much; 1 when no run entered, and for the conditional check, whose credits
+//! are shares of `h`).
+//!
 //! Verdict, with a factor `f` and a least number of hits: `artifact` when the chain's figure
-//! exceeds `f` times the upper end of either check's 95 % interval (a check with no hit has the
-//! upper end of a zero count, scaled by the largest weight a run carried); `confirmed` when the
+//! exceeds `f` times the upper end of either check's 95 % interval; `confirmed` when the
 //! unconditional check has enough hits and the chain's weight lies within a factor `f` of its
 //! interval, and the conditional check does not contradict; `inconclusive` otherwise (too few
 //! hits, or the chain below the interval by more than `f`: `ratio` tells which).
@@ -69,11 +75,13 @@ pub struct Check {
 }
 
 impl Check {
+    /// The check of an estimate; `zero_hit_scale` is the largest weight a hit could have
+    /// carried, which scales the upper end of a zero count (a weight of 1e-4 makes the upper
+    /// end of no hit in 2000 runs 1.9e-7, not 1.9e-3). A scale of 0 (no run entered the Top
+    /// Event, so no weight is known) leaves it unscaled.
     fn of(e: Estimate, zero_hit_scale: f64) -> Self {
-        let high = if e.hits == 0 {
-            // A zero count: the upper end of a proportion of no hits, at the largest weight a
-            // hit could have carried.
-            e.high * zero_hit_scale.max(1.0)
+        let high = if e.hits == 0 && zero_hit_scale > 0.0 {
+            e.high * zero_hit_scale
         } else {
             e.high
         };
@@ -138,6 +146,9 @@ pub struct ConfirmResult {
     /// P(TE within T) by the unconditional runs (entries after the start).
     pub top_event: Check,
     pub missed: Vec<Missed>,
+    /// The largest weight an unconditional run that entered the Top Event within the mission
+    /// carried (0 when none entered): the scale of a zero count's upper end.
+    pub largest_weight: f64,
 }
 
 impl ConfirmResult {
@@ -281,6 +292,7 @@ pub fn confirm(
         sequences,
         top_event: Check::of(unconditional.top_event, zero_scale),
         missed,
+        largest_weight: zero_scale,
     })
 }
 
@@ -305,30 +317,14 @@ impl Tally {
         self.hits += other.hits;
     }
 
-    /// The estimate over `runs` runs: Wilson's interval when every credit was 1 (plain
-    /// sampling of a yes-or-no outcome), else the normal interval of the weighted mean, which
-    /// a likelihood ratio may carry above 1 (a proportion's interval would be clamped there).
+    /// The estimate over `runs` runs: Wilson's interval at `runs` when every credit was 1
+    /// (plain sampling of a yes-or-no outcome), else Wilson's interval on the effective number
+    /// of runs of the weighted mean (clamped to `[0, 1]`, as `ccmt simulate` reports).
     fn estimate(&self, runs: u64, bias: f64) -> Estimate {
         if bias == 1.0 && self.squares == self.sum {
             return interval::plain(self.hits, runs);
         }
-        if self.hits == 0 {
-            return interval::weighted(0.0, 0.0, 0, runs);
-        }
-        let n = runs as f64;
-        let p = self.sum / n;
-        let sd = ((self.squares / n - p * p).max(0.0) / n).sqrt();
-        Estimate {
-            estimate: p,
-            low: (p - interval::Z95 * sd).max(0.0),
-            high: p + interval::Z95 * sd,
-            hits: self.hits,
-            effective_runs: if sd > 0.0 {
-                p * (1.0 - p).abs() / (sd * sd)
-            } else {
-                n
-            },
-        }
+        interval::weighted(self.sum, self.squares, self.hits, runs)
     }
 }
 
@@ -575,4 +571,113 @@ fn unconditional_runs(
         missed,
         largest_weight,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Wilson's score interval written out from its definition, for a proportion `p` of `n`.
+    fn wilson_by_hand(p: f64, n: f64) -> (f64, f64) {
+        let z = 1.959_963_984_540_054_f64;
+        let centre = p + z * z / (2.0 * n);
+        let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+        let d = 1.0 + z * z / n;
+        ((centre - half) / d, (centre + half) / d)
+    }
+
+    fn tally(weights: &[f64]) -> Tally {
+        let mut t = Tally::default();
+        for &w in weights {
+            t.add(w);
+        }
+        t
+    }
+
+    /// Weighted credits get Wilson's interval on the effective number of runs
+    /// `n = p (1 - p) / v`, where `n p` is close to the effective number of hits
+    /// `(Σw)² / Σw²`: with few hits it is as wide as a count that small (a normal interval of
+    /// one hit reaches only about 3 p; Wilson's reaches about 5.6 p).
+    #[test]
+    fn weighted_credits_have_wilsons_interval_on_the_effective_runs() {
+        let runs = 2000u64;
+        for weights in [
+            vec![1.2e-4],
+            vec![1e-4, 1.1e-4],
+            vec![7e-5, 1e-4, 1.2e-4, 9e-5, 8e-5],
+            vec![0.3, 0.01, 0.02],
+        ] {
+            let t = tally(&weights);
+            let e = t.estimate(runs, 1e4);
+            let n = runs as f64;
+            let sum: f64 = weights.iter().sum();
+            let squares: f64 = weights.iter().map(|w| w * w).sum();
+            let p = sum / n;
+            let v = (squares / n - p * p) / n;
+            let effective = p * (1.0 - p) / v;
+            let hits = sum * sum / squares;
+            assert!(
+                (effective * p / hits - 1.0).abs() < 1e-2,
+                "{weights:?}: {effective} runs at p = {p} are {} hits, not {hits}",
+                effective * p
+            );
+            let (low, high) = wilson_by_hand(p, effective);
+            assert!((e.estimate - p).abs() <= 1e-15 * p, "{e:?}");
+            assert!(
+                (e.low - low).abs() <= 1e-9 * p,
+                "{weights:?}: {e:?} vs {low}"
+            );
+            assert!(
+                (e.high - high).abs() <= 1e-9 * p,
+                "{weights:?}: {e:?} vs {high}"
+            );
+            assert_eq!(e.hits, weights.len() as u64);
+        }
+        // One hit: the upper end is about 5.6 times the estimate.
+        let e = tally(&[1e-4]).estimate(runs, 1e4);
+        assert!(
+            e.high > 5.0 * e.estimate && e.high < 6.0 * e.estimate,
+            "{e:?}"
+        );
+    }
+
+    /// Likelihood ratios above 1 can carry the weighted mean above 1; the interval stays in
+    /// `[0, 1]`.
+    #[test]
+    fn the_interval_never_leaves_zero_to_one() {
+        for (weights, runs) in [
+            (vec![600.0, 700.0, 800.0], 1000u64),
+            (vec![3.0; 40], 50),
+            (vec![1e-3, 50.0], 20),
+            (vec![2.0], 1),
+        ] {
+            let e = tally(&weights).estimate(runs, 0.5);
+            assert!(e.high <= 1.0 && e.low >= 0.0, "{weights:?}: {e:?}");
+            assert!(e.low <= e.high, "{e:?}");
+        }
+    }
+
+    /// Unit credits of plain sampling are Wilson's interval at the number of runs; no hit at
+    /// all is a zero count, whose upper end a check scales by the largest weight a hit could
+    /// have carried (down as well as up).
+    #[test]
+    fn a_zero_count_scales_by_the_largest_weight() {
+        let plain = tally(&[1.0; 37]).estimate(1000, 1.0);
+        let (low, high) = wilson_by_hand(0.037, 1000.0);
+        assert!((plain.low - low).abs() < 1e-12 && (plain.high - high).abs() < 1e-12);
+        let none = Tally::default().estimate(2000, 1e4);
+        let z2 = 1.959_963_984_540_054_f64.powi(2);
+        assert!((none.high - z2 / (2000.0 + z2)).abs() < 1e-15, "{none:?}");
+        let scaled = Check::of(none, 1.2e-4);
+        assert!(
+            (scaled.high - 1.2e-4 * z2 / (2000.0 + z2)).abs() < 1e-18,
+            "{scaled:?}"
+        );
+        assert_eq!(Check::of(none, 3.0).high, 3.0 * none.high);
+        // No run entered: nothing to scale by.
+        assert_eq!(Check::of(none, 0.0).high, none.high);
+        // With hits the interval is the estimate's own.
+        let some = tally(&[1e-4, 2e-4]).estimate(2000, 1e4);
+        assert_eq!(Check::of(some, 1e-4).high, some.high);
+    }
 }

@@ -161,7 +161,7 @@ pub struct ConfirmArgs {
     /// Fewer hits leave a check inconclusive.
     #[arg(long, value_name = "N", default_value_t = 10)]
     pub confirm_min_hits: u64,
-    /// Warn when artifacts carry more than this share of the confirmed weight.
+    /// Warn when artifacts carry more than this share of the judged sequences' weight.
     #[arg(long, value_name = "SHARE", default_value_t = 0.1)]
     pub confirm_warn: f64,
     /// Seed of the confirmation runs.

@@ -212,6 +212,7 @@ fn confirmation_summary(c: &super::Confirmed<'_>) -> Value {
         "min_hits": r.min_hits,
         "sequences": r.sequences.len(),
         "top_event": check(&r.top_event),
+        "largest_weight": r.largest_weight,
         "artifact_share": c.artifact_share,
         "warning": c.warning(),
     })

@@ -413,7 +413,8 @@ pub fn children(tree: &Tree, node: u32) -> std::ops::Range<usize> {
 /// A confirmation with what a report says about it.
 pub struct Confirmed<'a> {
     pub result: &'a ConfirmResult,
-    /// The share of the confirmed sequences' weight carried by artifacts.
+    /// The share of the judged sequences' weight (every sequence with a verdict) carried by
+    /// artifacts.
     pub artifact_share: f64,
     /// Above this share the report warns.
     pub warn_above: f64,
@@ -426,7 +427,7 @@ impl Confirmed<'_> {
     pub fn warning(&self) -> Option<String> {
         (self.artifact_share > self.warn_above).then(|| {
             format!(
-                "sequences judged artifacts of the discretization by the continuous system carry {:.1}% of the confirmed sequences' weight (more than {:.0}%): the partition is too coarse where they live; refine it with `{}`",
+                "sequences judged artifacts of the discretization by the continuous system carry {:.1}% of the judged sequences' weight (more than {:.0}%): the partition is too coarse where they live; refine it with `{}`",
                 100.0 * self.artifact_share,
                 100.0 * self.warn_above,
                 self.refine_hint

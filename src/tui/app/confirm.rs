@@ -5,7 +5,7 @@
 //! (runs from each sequence's first cell) and one unconditional check (runs from the initial
 //! state), by the simulator, never by the chain. Verdicts are kept with the key of the
 //! analysis they judge. When the sequences judged artifacts carry more than `WARN_SHARE` of
-//! the confirmed weight, the header says so and names the key that refines. Refinement runs
+//! the judged rows' weight, the header says so and names the key that refines. Refinement runs
 //! the engine's rounds on the scenario as edited, reports each round, and offers to load the
 //! refined scenario into the editor and save it.
 
@@ -35,7 +35,7 @@ pub const CONFIRM_SEED: u64 = 1;
 pub const CONFIRM_FACTOR: f64 = 3.0;
 /// Fewer hits than this leave a check inconclusive.
 pub const CONFIRM_MIN_HITS: u64 = 10;
-/// The header warns when artifacts carry more than this share of the confirmed weight.
+/// The header warns when artifacts carry more than this share of the judged rows' weight.
 pub const WARN_SHARE: f64 = 0.1;
 /// The most rows one confirmation takes (a tall terminal shows more).
 const MAX_ROWS: usize = 100;
@@ -127,7 +127,7 @@ impl App {
         self.figures.confirm.top_event.as_ref()
     }
 
-    /// The share of the confirmed sequences' weight that artifacts carry, and how many
+    /// The share of the judged sequences' weight that artifacts carry, and how many
     /// sequences have a verdict.
     pub fn artifact_share(&self) -> Option<(f64, usize)> {
         if !self.confirm_is_for_screen() || self.figures.confirm.done.is_empty() {
@@ -157,7 +157,7 @@ impl App {
         let (share, n) = self.artifact_share()?;
         (share > WARN_SHARE).then(|| {
             format!(
-                "⚠ artifacts of the partition carry {:.1}% of the weight of the {n} confirmed sequences (above {:.0}%): press {} to refine",
+                "⚠ artifacts of the partition carry {:.1}% of the weight of the {n} judged sequences (above {:.0}%): press {} to refine",
                 100.0 * share,
                 100.0 * WARN_SHARE,
                 self.keymap.first(Action::Refine)
