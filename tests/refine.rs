@@ -195,3 +195,66 @@ fn refining_the_paper_baseline_meets_the_continuous_car() {
         String::from_utf8_lossy(&check.stderr)
     );
 }
+
+/// The mission time given to `refine` is written into the refined scenario, as a time or as
+/// steps, the way it was given: `ccmt run` on the output analyses the mission the rounds did,
+/// and gives the last round's P(TE within T). Without the flag the scenario's own stays.
+#[test]
+fn the_refined_scenario_keeps_the_mission_time_it_was_refined_for() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |path: &std::path::Path| -> Value {
+        let out = Command::cargo_bin("ccmt")
+            .unwrap()
+            .args(["--no-cache", "run"])
+            .arg(path)
+            .args(["--format", "json", "--top", "1", "--no-importance"])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let original = run(std::path::Path::new("scenarios/drift-analytic.toml"));
+    let scenario_steps = original["mission_steps"].as_u64().unwrap();
+    for (given, steps) in [(Some("12 s"), 12), (Some("7"), 7), (None, scenario_steps)] {
+        let out = dir.path().join("r.toml");
+        let mut args = vec![
+            "scenarios/drift-analytic.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--max-rounds",
+            "2",
+        ];
+        if let Some(t) = given {
+            args.extend(["--mission-time", t]);
+        }
+        let (_, v, stderr) = refine(&args);
+        assert!(out.exists(), "{stderr}");
+        assert_eq!(v["mission_steps"], steps, "{v}");
+        let last = v["rounds"].as_array().unwrap().last().unwrap()["p_top_event"].clone();
+        let report = run(&out);
+        assert_eq!(report["mission_steps"], steps, "{given:?}");
+        // The drift's time step is 1 s.
+        assert_eq!(
+            report["mission_time"].as_f64(),
+            Some(steps as f64),
+            "{given:?}"
+        );
+        assert_eq!(report["coverage"]["exact"], last, "{given:?}");
+        let written = std::fs::read_to_string(&out).unwrap();
+        assert!(written.contains("# An analytic scenario"), "comments kept");
+        if let Some(t) = given {
+            let line = if t.ends_with('s') {
+                format!("mission_time = \"{t}\"")
+            } else {
+                format!("mission_time = {t}")
+            };
+            assert!(written.contains(&line), "{written}");
+        } else {
+            assert!(!written.contains("mission_time"), "{written}");
+        }
+    }
+}

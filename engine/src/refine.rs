@@ -123,7 +123,8 @@ pub struct Refinement {
     pub rounds: Vec<Round>,
     pub ending: Ending,
     pub boundaries: Vec<Vec<f64>>,
-    /// The refined scenario document (the input with each variable's boundaries listed).
+    /// The refined scenario document: the input with each variable's boundaries listed, and
+    /// the mission time of the rounds when it is not the input's.
     pub doc: ScenarioDoc,
 }
 
@@ -331,6 +332,11 @@ pub fn refine(
         .iter()
         .map(|v| (0..=v.cells).map(|k| v.boundary(k)).collect())
         .collect();
+    if model.analysis.mission_steps != settings.mission_steps {
+        doc.analysis.mission_time = Some(crate::scenario::de::SpanText::Steps(
+            settings.mission_steps as i64,
+        ));
+    }
     Ok(Refinement {
         rounds,
         ending,

@@ -1,6 +1,8 @@
 //! `ccmt refine`: rounds of splitting the cells where the weight of the Top Event lives until
 //! the answer converges, each round printed as it ends, and the refined scenario written with
-//! every comment of the original kept (only the variables' partitions change).
+//! every comment of the original kept. What changes is the variables' partitions and the
+//! analysis settings the rounds took from the command line instead of the scenario (the mission
+//! time), so that `ccmt run` on the output analyses what the rounds analysed.
 
 use std::io::Write;
 
@@ -16,13 +18,14 @@ use crate::interrupt::INTERRUPTED;
 
 pub fn execute(args: RefineArgs, globals: &Globals) -> Result<(), ExitError> {
     let (parsed, model) = model::load_parsed(&args.scenario)?;
-    let mission = match &args.mission_time {
-        None => model.analysis.mission_steps,
+    let (mission, mission_given) = match &args.mission_time {
+        None => (model.analysis.mission_steps, None),
         Some(text) => {
             let span =
                 Span::parse(text).map_err(|e| ExitError::Input(format!("--mission-time: {e}")))?;
-            check_mission(span, model.dt, model.time_unit)
-                .map_err(|e| ExitError::Input(format!("--mission-time {e}")))?
+            let steps = check_mission(span, model.dt, model.time_unit)
+                .map_err(|e| ExitError::Input(format!("--mission-time {e}")))?;
+            (steps, Some((span, text.trim())))
         }
     };
     if !(args.tolerance > 0.0 && args.tolerance < 1.0) {
@@ -155,7 +158,12 @@ pub fn execute(args: RefineArgs, globals: &Globals) -> Result<(), ExitError> {
             args.scenario.display()
         ))
     })?;
-    let written = refined_text(&original, &refinement.boundaries, &args.scenario)?;
+    let written = refined_text(
+        &original,
+        &refinement.boundaries,
+        mission_given,
+        &args.scenario,
+    )?;
     ccmt_engine::fsutil::write_atomic(&args.output, written.as_bytes())
         .map_err(|e| ExitError::Failure(format!("cannot write {}: {e}", args.output.display())))?;
     let last = refinement.rounds.last();
@@ -214,11 +222,13 @@ pub fn execute(args: RefineArgs, globals: &Globals) -> Result<(), ExitError> {
     )))
 }
 
-/// The original scenario with each variable's partition replaced by its refined boundaries;
-/// comments and the rest of the file as they were.
+/// The original scenario with each variable's partition replaced by its refined boundaries
+/// and, when `--mission-time` was given (the span and its text), `analysis.mission_time` set
+/// to it; comments and the rest of the file as they were.
 fn refined_text(
     original: &str,
     boundaries: &[Vec<f64>],
+    mission: Option<(Span, &str)>,
     path: &std::path::Path,
 ) -> Result<String, ExitError> {
     let mut doc: DocumentMut = original
@@ -226,7 +236,27 @@ fn refined_text(
         .map_err(|e| ExitError::Failure(format!("cannot edit {}: {e}", path.display())))?;
     set_partitions(&mut doc, boundaries)
         .map_err(|e| ExitError::Failure(format!("{}: {e}", path.display())))?;
+    if let Some((span, text)) = mission {
+        set_mission_time(&mut doc, span, text)
+            .map_err(|e| ExitError::Failure(format!("{}: {e}", path.display())))?;
+    }
     Ok(doc.to_string())
+}
+
+/// Sets `analysis.mission_time` in `doc`: whole steps as a number, a time as the text given
+/// (the time step is not refined, so it means the same steps), comments kept.
+fn set_mission_time(doc: &mut DocumentMut, span: Span, text: &str) -> Result<(), String> {
+    let analysis = doc
+        .entry("analysis")
+        .or_insert_with(|| Item::Table(toml_edit::Table::new()))
+        .as_table_like_mut()
+        .ok_or("`analysis` is not a table; cannot write the mission time into it")?;
+    let value = match span {
+        Span::Steps(n) => toml_edit::value(i64::try_from(n).map_err(|e| e.to_string())?),
+        Span::Time(_) => toml_edit::value(text),
+    };
+    analysis.insert("mission_time", value);
+    Ok(())
 }
 
 /// Replaces each variable's partition in `doc` by its refined boundaries, comments kept.
