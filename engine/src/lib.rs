@@ -11,13 +11,14 @@
 //! Layers, each importing only those above it in this list: `format`, `space`, `random`,
 //! `fsutil`, `bounded`, `resources`;
 //! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
+//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `decompose`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
 //! `export`, `synthetic`; `jobs`.
 
 pub mod bounded;
 pub mod bpa;
 pub mod components;
 pub mod confirm;
+pub mod decompose;
 pub mod export;
 pub mod format;
 pub mod fsutil;

@@ -102,6 +102,18 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The exact decomposition of P(TE within T) by the last component change on a scenario's
+    /// chain (the map is built once, outside the timing).
+    Decompose {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Classes per change label: windows of equal steps over the mission.
+        #[arg(long, default_value_t = 10)]
+        windows: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Build a scenario's map.
     Map {
         scenario: PathBuf,
@@ -365,6 +377,15 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
                 as_json,
             )
         }
+        BenchCommand::Decompose {
+            scenario,
+            repeats,
+            windows,
+            json: as_json,
+        } => report(
+            super::bench_decompose::run(&scenario, repeats, windows)?,
+            as_json,
+        ),
         BenchCommand::Map {
             scenario,
             repeats,

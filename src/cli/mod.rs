@@ -5,6 +5,7 @@
 
 mod args;
 mod bench;
+mod bench_decompose;
 mod bench_edit;
 mod export;
 mod forward;
