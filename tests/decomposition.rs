@@ -158,7 +158,7 @@ proptest! {
         named.sort();
         seen.sort();
         seen.dedup();
-        prop_assert!(seen.iter().all(|k| named.contains(k)), "{seen:?} vs {named:?}");
+        prop_assert_eq!(&seen, &named);
         let label_index = |changes: &[ComponentChange]| labels.labels.iter().position(|l| l.changes == changes).unwrap();
         let n_labels = labels.len().max(1);
         let states = chain.state_count();
