@@ -70,9 +70,13 @@ impl<'a> Pipeline<'a> {
     /// weight the truncation pruned per depth.
     pub fn search(&self, cancel: Option<&AtomicBool>) -> Tree {
         match self.visits(cancel) {
-            Visits::Given(v) => {
-                bpa::search_in(&self.chain, self.params, Some(&v), cancel, &mut Arena::default())
-            }
+            Visits::Given(v) => bpa::search_in(
+                &self.chain,
+                self.params,
+                Some(&v),
+                cancel,
+                &mut Arena::default(),
+            ),
             Visits::Cancelled => Tree::stopped(self.params, Stop::Cancelled),
             Visits::TooLarge(bytes) if self.by_weight() => {
                 Tree::stopped(self.params, Stop::VisitsTooLarge { bytes })

@@ -8,17 +8,19 @@
 //! the terminal explorer on top of these calls. "semantics §N" in comments refers to section N
 //! of `docs/semantics.md`, which states what is computed, term by term.
 //!
-//! Layers, each importing only those above it in this list: `format`, `space`, `random`,
-//! `fsutil`, `bounded`, `resources`;
-//! `scenario` (the file format); `components`, `topevent`, `system`; `map`; `model` (a checked
-//! scenario); `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `confirm`, `refine`; `report`,
-//! `export`, `synthetic`; `jobs`.
+//! Layers, each importing only those above it (and its own, without a circle), as
+//! ARCHITECTURE.md lists them and `tests/project/layering.rs` checks: `format`, `random`,
+//! `fsutil`, `bounded`, `resources`, `truncation`; `space`; `scenario` (the file format and the
+//! editable document); `components`, `topevent`, `system`; `map`; `model` (a checked scenario);
+//! `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `decompose`,
+//! `confirm`; `analysis` (the pipeline); `refine`; `report`, `export`, `synthetic`; `jobs`.
 
 pub mod analysis;
 pub mod bounded;
 pub mod bpa;
 pub mod components;
 pub mod confirm;
+pub mod decompose;
 pub mod export;
 pub mod format;
 pub mod fsutil;

@@ -7,9 +7,9 @@ use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use ccmt_engine::importance::ImportanceError;
 use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation_rule};
-use ccmt_engine::truncation::Truncation;
 use ccmt_engine::montecarlo::Start;
 use ccmt_engine::report::{self, Confirmed, Rank, RunContext, SequenceFilter};
+use ccmt_engine::truncation::Truncation;
 use ccmt_engine::uncertainty::{UncertaintyError, UncertaintyRequest};
 use ccmt_engine::weight::{WeightError, Weights};
 

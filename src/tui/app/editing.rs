@@ -39,7 +39,11 @@ impl App {
         }
         if let editor::FieldKind::Choice(names) = field.kind {
             let current = document::value_text(&self.document.doc, &field.key);
-            let current = if current.is_empty() { names[0] } else { &current };
+            let current = if current.is_empty() {
+                names[0]
+            } else {
+                &current
+            };
             let value = editor::step_choice(names, current, up);
             self.accept(&field, value);
             return;
