@@ -464,7 +464,7 @@ impl Tree {
             params,
             nodes: Vec::new(),
             roots: 0..0,
-            levels: vec![0..0],
+            levels: std::iter::once(0..0).collect(),
             stop: Some(stop),
             edges_examined: 0,
             pruned: 0,
