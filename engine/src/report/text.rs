@@ -77,7 +77,7 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
         Some(pruned) => {
             let _ = writeln!(
                 out,
-                "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%); the truncation pruned {}",
+                "Coverage   the kept depth-1 nodes carry {} of it ({:.4}%); the truncation pruned {} of it",
                 fmt_probability(w.kept),
                 100.0 * w.fraction(),
                 fmt_probability(pruned),
