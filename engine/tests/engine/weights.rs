@@ -9,7 +9,8 @@
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::map::Extent;
 use ccmt_engine::markov::Chain;
-use ccmt_engine::truncation::Truncation;
+use ccmt_engine::truncation::{Truncation, TruncationRule};
+use std::collections::BTreeSet;
 use ccmt_engine::weight::weigh;
 use ccmt_testkit::random::*;
 use proptest::prelude::*;
@@ -104,6 +105,53 @@ proptest! {
         prop_assert_eq!(all.with_component_events, kept.with_component_events);
         prop_assert!(kept.kept <= all.kept * (1.0 + 1e-12) + 1e-300);
         prop_assert!(kept.kept_with_component_events <= all.kept_with_component_events * (1.0 + 1e-12) + 1e-300);
+    }
+
+    /// A truncation by weight keeps exactly the sequences whose weight is at least `ε` (a
+    /// node's children weigh at most what it weighs, so no kept sequence hangs under a pruned
+    /// one), and under either rule the pruned weight is what the kept depth-1 nodes leave of
+    /// the exact total. The oracle is the untruncated tree, each node weighed by `weigh`.
+    #[test]
+    fn truncation_by_weight_keeps_exactly_the_sequences_above_epsilon(
+        spec in random_chain(),
+        mission in 1usize..9,
+        exponent in 1u32..12,
+    ) {
+        let b = build(&spec, Extent::Reachable);
+        let map = b.setup.build();
+        let chain = Chain::new(&map, &b.setup.transitions, &b.setup.top_events).unwrap();
+        let start = vec![(b.setup.initial[0], 1.0)];
+        let params = |truncation| BpaParams { event: 0, depth: spec.depth, truncation, node_cap: 3_000_000 };
+        let full = bpa::search(&chain, params(Truncation::NONE), None);
+        prop_assume!(full.is_complete());
+        let all = weigh(&chain, &full, &start, mission, None).unwrap();
+        let visits = chain.cumulative_visits(&start, mission, spec.depth, None).unwrap();
+        let eps = 10f64.powi(-(exponent as i32));
+        // The sequences of the full tree, as their states from the first cell on, by weight.
+        let key = |tree: &bpa::Tree, n: u32| -> Vec<u32> {
+            tree.path(n).iter().map(|&i| tree.nodes[i as usize].state).collect()
+        };
+        let above: BTreeSet<Vec<u32>> = (0..full.nodes.len() as u32)
+            .filter(|&n| all.node[n as usize] >= eps && all.node[n as usize] > 0.0)
+            .map(|n| key(&full, n))
+            .collect();
+        for rule in [TruncationRule::Weight, TruncationRule::Path] {
+            let t = Truncation::new(rule, eps).unwrap();
+            let tree = bpa::search_in(&chain, params(t), Some(&visits), None, &mut bpa::Arena::default());
+            prop_assert!(tree.is_complete());
+            let w = weigh(&chain, &tree, &start, mission, None).unwrap();
+            let c = w.coverage;
+            let pruned = c.pruned.expect("the visits were given");
+            prop_assert!((c.kept + pruned - c.exact).abs() <= 1e-12 * c.exact.max(1e-300) + 1e-300,
+                "{rule:?}: kept {} + pruned {} vs exact {}", c.kept, pruned, c.exact);
+            if rule == TruncationRule::Weight {
+                let kept: BTreeSet<Vec<u32>> = (0..tree.nodes.len() as u32).map(|n| key(&tree, n)).collect();
+                prop_assert_eq!(&kept, &above, "ε = {}", eps);
+                for n in 0..tree.nodes.len() {
+                    prop_assert!(w.node[n] >= eps);
+                }
+            }
+        }
     }
 }
 
