@@ -9,6 +9,7 @@
 use std::sync::atomic::AtomicBool;
 
 use crate::bpa::{self, Arena, BpaParams, Stop, Tree};
+use crate::classes::{self, ClassError, ClassReport, ClassSpec, MemberSettings};
 use crate::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use crate::importance::{self, ImportanceError, ImportanceTable};
 use crate::map::Map;
@@ -197,6 +198,32 @@ impl<'a> Pipeline<'a> {
             request,
             cancel,
             progress,
+        )
+    }
+
+    /// The scenario classes of the Top Event within the mission time (semantics §11), gathered
+    /// as the scenario's `[analysis.classes]` says (the rest chosen from the chain), with
+    /// their heaviest member sequences when `members` is given.
+    pub fn classes(
+        &self,
+        members: Option<MemberSettings>,
+        cancel: Option<&AtomicBool>,
+    ) -> Result<ClassReport, ClassError> {
+        let spec = ClassSpec::resolve(
+            self.model,
+            &self.chain,
+            self.params.event,
+            self.mission_steps,
+            &self.model.classes,
+        );
+        classes::classes(
+            self.model,
+            &self.chain,
+            self.params.event,
+            self.mission_steps,
+            &spec,
+            members,
+            cancel,
         )
     }
 

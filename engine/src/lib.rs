@@ -18,6 +18,7 @@
 pub mod analysis;
 pub mod bounded;
 pub mod bpa;
+pub mod classes;
 pub mod components;
 pub mod confirm;
 pub mod decompose;

@@ -78,6 +78,10 @@ pub enum Headless {
     Slurm(SlurmArgs),
     /// Build the map and run the BPA: the risk-significant sequences into the Top Event.
     Run(RunArgs),
+    /// The risk-significant scenarios: P(Top Event within the mission time) split exactly by
+    /// the last component change into classes (the change, its time, where it happens), each
+    /// with its fatality, delay and heaviest sequences.
+    Scenarios(ScenariosArgs),
     /// Timings of the hot loops: forward evolution, the BPA, map building.
     Bench {
         #[command(subcommand)]
@@ -150,6 +154,31 @@ pub struct RunArgs {
     pub no_importance: bool,
     #[command(flatten)]
     pub confirm: ConfirmArgs,
+}
+
+/// `ccmt scenarios`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ScenariosArgs {
+    pub scenario: PathBuf,
+    #[arg(long, value_enum, default_value_t = TableFormat::Text)]
+    pub format: TableFormat,
+    /// Write the report to this file (atomically) instead of standard output.
+    #[arg(long, short, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// Classes to list; 0 lists all (default: 20 for text, all otherwise).
+    #[arg(long, value_name = "N")]
+    pub top: Option<usize>,
+    /// Member sequences to list per listed class (the heaviest, found exactly); 0 skips the
+    /// search for them.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub sequences: usize,
+    /// Mission time: whole steps (90) or a time with its unit ("60 s") (overrides
+    /// analysis.mission_time).
+    #[arg(long, value_name = "T")]
+    pub mission_time: Option<String>,
+    /// Which Top Event (default: the first one).
+    #[arg(long, value_name = "NAME")]
+    pub top_event: Option<String>,
 }
 
 /// Confirmation by the continuous system (`run` and `forward`).

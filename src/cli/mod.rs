@@ -14,13 +14,14 @@ mod maps;
 mod output;
 mod refine;
 mod run;
+mod scenarios;
 mod shard;
 mod simulate;
 mod slurm;
 
 pub use args::{
     AnalysisArgs, Cli, Command, ConfirmArgs, ExportFormat, ForwardArgs, Globals, Headless,
-    MapFormat, RankBy, RefineArgs, RunArgs, RunFormat, SlurmArgs, TableFormat,
+    MapFormat, RankBy, RefineArgs, RunArgs, RunFormat, ScenariosArgs, SlurmArgs, TableFormat,
 };
 
 use ccmt_engine::map::Map;
@@ -80,6 +81,7 @@ fn execute(command: Headless, globals: &Globals) -> Result<(), ExitError> {
             write_out(None, &mut |w| w.write_all(text.as_bytes()))
         }
         Headless::Run(args) => run::execute(args, globals),
+        Headless::Scenarios(args) => scenarios::execute(args, globals),
         Headless::Refine(args) => refine::execute(args, globals),
         Headless::Export {
             scenario,

@@ -217,7 +217,7 @@ fn bpa_params(model: &Model, args: &AnalysisArgs) -> Result<BpaParams, ExitError
 }
 
 /// The mission time in steps: `--mission-time`, else the scenario's.
-fn mission_steps(model: &Model, given: Option<&str>) -> Result<usize, ExitError> {
+pub(super) fn mission_steps(model: &Model, given: Option<&str>) -> Result<usize, ExitError> {
     let Some(text) = given else {
         return Ok(model.analysis.mission_steps);
     };

@@ -4,6 +4,7 @@
 //! file per section of a scenario.
 
 mod analysis;
+mod classes;
 mod component;
 mod document;
 mod initial;
@@ -22,6 +23,7 @@ pub use analysis::{
     DEFAULT_HORIZON, DEFAULT_NODE_CAP, MAX_HORIZON, check_depth, check_mission,
     check_truncation_rule,
 };
+pub use classes::{Bins, ClassSettings, MAX_CLASS_BINS};
 pub use memory::{MemoryEstimate, estimate_memory};
 pub use quadrature::MAX_SAMPLES_PER_CELL;
 pub use time::{Span, TimeUnit};
@@ -107,6 +109,8 @@ pub struct Model {
     pub initial_cells: Vec<Cell>,
     pub top_events: Vec<TopEvent>,
     pub analysis: Analysis,
+    /// How the fault terms are gathered into scenario classes (`[analysis.classes]`).
+    pub classes: ClassSettings,
 }
 
 impl std::fmt::Debug for Model {
@@ -169,6 +173,12 @@ impl Model {
         let initial = initial::initial(&doc.initial.0, &space, system.as_ref())?;
         let top_events = top_event::top_events(&doc.top_event.0, &space)?;
         let analysis = analysis::analysis(&doc.analysis, dt, time_unit)?;
+        let classes = classes::classes(
+            doc.analysis.classes.as_ref(),
+            &space.variables,
+            dt,
+            time_unit,
+        )?;
         let matrices: Vec<StepMatrix> = components.iter().map(|c| c.matrix.clone()).collect();
         let transitions = ConfigTransitions::new(&space, &matrices);
         Ok(Self {
@@ -188,6 +198,7 @@ impl Model {
             initial,
             top_events,
             analysis,
+            classes,
         })
     }
 

@@ -4,6 +4,7 @@
 //! The TUI shows the same decoded views.
 
 pub mod check;
+pub mod classes;
 pub mod csv;
 pub mod dot;
 pub mod forward;

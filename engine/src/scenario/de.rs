@@ -208,6 +208,40 @@ impl<'de> Deserialize<'de> for MatrixEntry {
     }
 }
 
+/// How a variable is binned for the scenario classes: a number of equal bins (a TOML integer)
+/// or the bins' edges (an array of numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub enum BinsText {
+    Count(i64),
+    Edges(Vec<Real>),
+}
+
+impl<'de> Deserialize<'de> for BinsText {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = BinsText;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number of equal bins (4) or the bins' edges ([0, 5, 10, 15])")
+            }
+            fn visit_i64<E: de::Error>(self, v: i64) -> Result<BinsText, E> {
+                Ok(BinsText::Count(v))
+            }
+            fn visit_u64<E: de::Error>(self, v: u64) -> Result<BinsText, E> {
+                Ok(BinsText::Count(i64::try_from(v).unwrap_or(i64::MAX)))
+            }
+            fn visit_seq<A: de::SeqAccess<'de>>(self, mut seq: A) -> Result<BinsText, A::Error> {
+                let mut edges = Vec::new();
+                while let Some(x) = seq.next_element::<Real>()? {
+                    edges.push(x);
+                }
+                Ok(BinsText::Edges(edges))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
 /// A span of time written as whole steps (a TOML integer) or as text with a unit ("60 s").
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpanText {

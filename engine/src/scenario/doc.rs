@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
-use super::de::{MatrixEntry, OneOrMany, PerVariable, Real, SpanText};
+use super::de::{BinsText, MatrixEntry, OneOrMany, PerVariable, Real, SpanText};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -137,4 +137,20 @@ pub struct AnalysisDoc {
     /// The mission time of the weights: whole steps or a time with its unit (default: the
     /// horizon).
     pub mission_time: Option<SpanText>,
+    /// How the fault terms are gathered into scenario classes.
+    pub classes: Option<ClassesDoc>,
+}
+
+/// `[analysis.classes]`: the scenario classes' window of the change's time and region of the
+/// state at the change.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassesDoc {
+    /// The width of a window of the change's time: whole steps or a time with its unit.
+    pub window: Option<SpanText>,
+    /// Per variable name, its bins: a count of equal bins or their edges. Variables left out
+    /// are not binned; no table: the default bins.
+    pub bins: Option<BTreeMap<String, BinsText>>,
+    /// Whether the controller's regime at the cell's centre is part of the region.
+    pub regimes: Option<bool>,
 }

@@ -169,6 +169,13 @@ pub trait System: Send + Sync + std::any::Any {
         None
     }
 
+    /// The controller's regime in a state, as a person names it ("Light brake"): the discrete
+    /// decision its rules make there, which the scenario classes split a region by. `None`:
+    /// the system has no such decision beyond its modes.
+    fn regime(&self, _state: &[f64], _modes: &[u32], _components: &[u32]) -> Option<String> {
+        None
+    }
+
     /// Facts about a state worth showing beside a cell (for a controller: the mode its rules
     /// would choose there), as `(what, value)` pairs.
     fn annotate(

@@ -10,10 +10,10 @@ use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::map::Extent;
 use ccmt_engine::markov::Chain;
 use ccmt_engine::truncation::{Truncation, TruncationRule};
-use std::collections::BTreeSet;
 use ccmt_engine::weight::weigh;
 use ccmt_testkit::random::*;
 use proptest::prelude::*;
+use std::collections::BTreeSet;
 
 /// `P(TE by T)` entering with no component change within the last `min(K, τ)` steps before
 /// the entry at `τ`: the whole history when `τ <= K`, else the last `K` steps. Written from the

@@ -561,6 +561,17 @@ impl System for Agv {
         }
     }
 
+    /// The controller's mode (lane tracking, vehicle following, light or strong brake).
+    fn regime(&self, state: &[f64], _modes: &[u32], components: &[u32]) -> Option<String> {
+        let mut x: State = [0.0; 6];
+        for (slot, &i) in x.iter_mut().zip(&self.order) {
+            *slot = state.get(i).copied().unwrap_or(f64::NAN);
+        }
+        let delivery = self.brake.delivery(components);
+        let d = self.controller.decide(&self.vehicle, &x, delivery);
+        Some(d.mode.name().to_string())
+    }
+
     fn annotate(&self, state: &[f64], _modes: &[u32], components: &[u32]) -> Vec<(String, String)> {
         let mut x: State = [0.0; 6];
         for (slot, &i) in x.iter_mut().zip(&self.order) {
