@@ -9,7 +9,7 @@
 //! - the tank: `tank_dynamics`;
 //! - cells and scenarios: `space`, `scenario_model`;
 //! - maps: `map_build`, `incremental`, `shard`;
-//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`;
+//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`, `classes`;
 //! - Monte Carlo: `montecarlo_closed_form`, `montecarlo_bias`, `montecarlo_reproducible`.
 //!
 //! The shared test support (a system whose map is known exactly, random chains, the
@@ -23,6 +23,7 @@ mod agv_rk4;
 mod agv_standstill;
 mod agv_time_gap;
 mod bpa_ranked;
+mod classes;
 mod decomposition;
 mod incremental;
 mod map_build;
