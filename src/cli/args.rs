@@ -152,6 +152,10 @@ pub struct RunArgs {
     /// Leave out the importance measures of the component events.
     #[arg(long)]
     pub no_importance: bool,
+    /// Leave out the scenario classes (P(Top Event within the mission time) split by the last
+    /// component change; `ccmt scenarios` lists them in full).
+    #[arg(long)]
+    pub no_scenarios: bool,
     #[command(flatten)]
     pub confirm: ConfirmArgs,
 }

@@ -4,6 +4,8 @@
 
 use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::{self, BpaParams};
+use ccmt_engine::classes::{ClassError, MemberSettings};
+use ccmt_engine::decompose::DecomposeError;
 use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
 use ccmt_engine::importance::ImportanceError;
 use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation_rule};
@@ -134,7 +136,27 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
     {
         eprintln!("warning: {warning}");
     }
+    let scenarios = if args.no_scenarios {
+        None
+    } else {
+        let members = MemberSettings {
+            per_class: 3,
+            classes: 5,
+            ..MemberSettings::default()
+        };
+        Some(
+            pipeline
+                .classes(Some(members), Some(&INTERRUPTED))
+                .map_err(|e| match e {
+                    ClassError::Cancelled | ClassError::Decompose(DecomposeError::Cancelled) => {
+                        ExitError::Interrupted
+                    }
+                    e => ExitError::Failure(format!("the scenario classes: {e}; --no-scenarios leaves them out")),
+                })?,
+        )
+    };
     let ctx = RunContext {
+        scenarios: scenarios.as_ref(),
         model: &model,
         chain: &pipeline.chain,
         tree: &tree,

@@ -68,44 +68,7 @@ impl ClassContext<'_> {
 
     /// `x in [470, 500) m, u in [5, 10) m/s; Light brake`.
     pub fn region_text(&self, c: &ScenarioClass) -> String {
-        let key = &self.report.regions[c.region];
-        let space = &self.model.space;
-        let mut parts: Vec<String> = Vec::new();
-        for (b, &bin) in self.report.spec.bins.iter().zip(&key.bins) {
-            let v = &space.variables[b.variable];
-            let e = &b.edges;
-            let unit = if v.unit.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", v.unit)
-            };
-            let bin = bin as usize;
-            let range = if bin == 0 {
-                format!("{} < {}{unit}", v.name, fmt_number(e[0]))
-            } else if bin >= e.len() {
-                format!("{} ≥ {}{unit}", v.name, fmt_number(e[e.len() - 1]))
-            } else {
-                format!(
-                    "{} in [{}, {}){unit}",
-                    v.name,
-                    fmt_number(e[bin - 1]),
-                    fmt_number(e[bin])
-                )
-            };
-            parts.push(range);
-        }
-        let mut text = parts.join(", ");
-        if let Some(regime) = &key.regime {
-            if !text.is_empty() {
-                text.push_str("; ");
-            }
-            text.push_str(regime);
-        }
-        if text.is_empty() {
-            "anywhere".to_string()
-        } else {
-            text
-        }
+        region_words(self.model, self.report, c)
     }
 
     fn change_text(&self, c: &ScenarioClass) -> &str {
@@ -154,11 +117,85 @@ fn share_text(share: f64) -> String {
     }
 }
 
+/// A class's region in words: `x in [470, 500) m, u in [5, 10) m/s; Light brake`.
+pub fn region_words(model: &Model, report: &ClassReport, c: &ScenarioClass) -> String {
+    let key = &report.regions[c.region];
+    let space = &model.space;
+    let mut parts: Vec<String> = Vec::new();
+    for (b, &bin) in report.spec.bins.iter().zip(&key.bins) {
+        let v = &space.variables[b.variable];
+        let e = &b.edges;
+        let unit = if v.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", v.unit)
+        };
+        let bin = bin as usize;
+        let range = if bin == 0 {
+            format!("{} < {}{unit}", v.name, fmt_number(e[0]))
+        } else if bin >= e.len() {
+            format!("{} ≥ {}{unit}", v.name, fmt_number(e[e.len() - 1]))
+        } else {
+            format!(
+                "{} in [{}, {}){unit}",
+                v.name,
+                fmt_number(e[bin - 1]),
+                fmt_number(e[bin])
+            )
+        };
+        parts.push(range);
+    }
+    let mut text = parts.join(", ");
+    if let Some(regime) = &key.regime {
+        if !text.is_empty() {
+            text.push_str("; ");
+        }
+        text.push_str(regime);
+    }
+    if text.is_empty() {
+        "anywhere".to_string()
+    } else {
+        text
+    }
+}
+
 fn count_text(c: Count) -> String {
     match c {
         Count::Exact(n) => n.to_string(),
         Count::AtLeast(n) => format!("≥ {n}"),
     }
+}
+
+/// The run report's lines on the classes: the split of P(TE within T) and the `n` most probable
+/// classes, one line each.
+pub fn summary(model: &Model, report: &ClassReport, n: usize) -> Vec<String> {
+    let d = &report.decomposition;
+    let unit = model.time_unit.symbol();
+    let seconds = |s: f64| s / model.time_unit.seconds();
+    let mut out = vec![format!(
+        "Scenarios  {} of it starts in the event, {} enters with no component change, {} after one: {} classes by the change, its time and where it happens (ccmt scenarios lists them)",
+        fmt_probability(d.initial),
+        fmt_probability(d.no_change),
+        fmt_probability(d.fault),
+        report.classes.len(),
+    )];
+    for (i, c) in report.classes.iter().take(n).enumerate() {
+        let ctx_region = region_words(model, report, c);
+        out.push(format!(
+            "  #{}       {} ({:.1}%): {} at t in [{}, {}) {unit}, {}; fatality {}",
+            i + 1,
+            fmt_probability(c.probability()),
+            100.0 * c.share,
+            report.labels.labels[c.label].name,
+            fmt_time(seconds(c.window_range.0)),
+            fmt_time(seconds(c.window_range.1)),
+            ctx_region,
+            c.figures
+                .fatality()
+                .map_or("-".to_string(), fmt_probability),
+        ));
+    }
+    out
 }
 
 /// The text report.

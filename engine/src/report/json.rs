@@ -67,6 +67,17 @@ fn header(ctx: &RunContext<'_>) -> JsonMap<String, Value> {
     if let Some(table) = ctx.importance {
         fields.insert("importance".into(), importance(ctx, table));
     }
+    if let Some(report) = ctx.scenarios {
+        let classes = super::classes::ClassContext {
+            model: ctx.model,
+            chain: ctx.chain,
+            report,
+            verdicts: None,
+            top: 0,
+            sequences: usize::MAX,
+        };
+        fields.insert("scenarios".into(), super::classes::json(&classes));
+    }
     if let Some(u) = ctx.uncertainty {
         fields.insert("uncertainty".into(), uncertainty(u));
     }

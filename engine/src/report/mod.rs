@@ -453,6 +453,8 @@ pub struct RunContext<'a> {
     /// The confirmation by the continuous system, when asked for; its sequences are the first
     /// listed ones, in the report's order.
     pub confirmation: Option<&'a Confirmed<'a>>,
+    /// The scenario classes of the run's Top Event within its mission time, when computed.
+    pub scenarios: Option<&'a crate::classes::ClassReport>,
     /// Ranked sequences to list (0: all).
     pub top: usize,
     /// Tree nodes to print in the text tree (0: all).

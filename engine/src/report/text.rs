@@ -103,13 +103,18 @@ fn summary(ctx: &RunContext<'_>, out: &mut String) {
     );
     let _ = writeln!(
         out,
-        "Given     the start cell of each sequence, its path probabilities sum to {} of the exact {} ({:.4}%); a sum over different start cells, not a probability",
+        "Given      the start cell of each sequence, its path probabilities sum to {} of the exact {} ({:.4}%); a sum over different start cells, not a probability",
         fmt_probability(t.coverage.kept),
         fmt_probability(t.coverage.exact),
         100.0 * t.coverage.fraction()
     );
     if let Some(stop) = &t.stop {
         let _ = writeln!(out, "WARNING    {stop}");
+    }
+    if let Some(report) = ctx.scenarios {
+        for line in super::classes::summary(ctx.model, report, 3) {
+            let _ = writeln!(out, "{line}");
+        }
     }
     if let Some(c) = ctx.confirmation {
         let r = c.result;

@@ -97,6 +97,7 @@ impl App {
             }
         };
         let ctx = ccmt_engine::report::RunContext {
+            scenarios: None,
             model,
             chain: &chain,
             tree: &analysis.tree,
