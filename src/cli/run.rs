@@ -5,8 +5,8 @@
 use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::bpa::{self, BpaParams};
 use ccmt_engine::classes::{ClassError, MemberSettings};
-use ccmt_engine::decompose::DecomposeError;
 use ccmt_engine::confirm::{self, ConfirmError, ConfirmRequest, ConfirmResult};
+use ccmt_engine::decompose::DecomposeError;
 use ccmt_engine::importance::ImportanceError;
 use ccmt_engine::model::{self, Model, Span, check_depth, check_mission, check_truncation_rule};
 use ccmt_engine::montecarlo::Start;
@@ -151,7 +151,9 @@ pub fn execute(args: RunArgs, globals: &Globals) -> Result<(), ExitError> {
                     ClassError::Cancelled | ClassError::Decompose(DecomposeError::Cancelled) => {
                         ExitError::Interrupted
                     }
-                    e => ExitError::Failure(format!("the scenario classes: {e}; --no-scenarios leaves them out")),
+                    e => ExitError::Failure(format!(
+                        "the scenario classes: {e}; --no-scenarios leaves them out"
+                    )),
                 })?,
         )
     };

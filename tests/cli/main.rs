@@ -5,7 +5,8 @@
 //! - the commands: `cli` (every command), `cache`, `scenario_errors` (the catalogue of bad
 //!   scenarios), `fuzz_scenarios`, `partitions`, `shard_cli`;
 //! - the analyses: `agv_scenarios`, `agv_diffusion` (the paper's car), `tank_validation`,
-//!   `importance_uncertainty`, `confirm`, `refine`, `montecarlo_cli`.
+//!   `importance_uncertainty`, `confirm`, `refine`, `montecarlo_cli`, `scenarios` (the
+//!   scenario classes).
 
 mod agv_diffusion;
 mod agv_scenarios;
@@ -18,5 +19,6 @@ mod montecarlo_cli;
 mod partitions;
 mod refine;
 mod scenario_errors;
+mod scenarios;
 mod shard_cli;
 mod tank_validation;
