@@ -6,6 +6,7 @@
 pub mod check;
 pub mod csv;
 pub mod dot;
+pub mod fatality;
 pub mod forward;
 pub mod json;
 pub mod map;
