@@ -9,7 +9,8 @@
 //! - the tank: `tank_dynamics`;
 //! - cells and scenarios: `space`, `scenario_model`;
 //! - maps: `map_build`, `incremental`, `shard`;
-//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`;
+//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`, `fatality`
+//!   (the fatality map and its pictures);
 //! - Monte Carlo: `montecarlo_closed_form`, `montecarlo_bias`, `montecarlo_reproducible`.
 //!
 //! The shared test support (a system whose map is known exactly, random chains, the
@@ -24,6 +25,7 @@ mod agv_standstill;
 mod agv_time_gap;
 mod bpa_ranked;
 mod decomposition;
+mod fatality;
 mod incremental;
 mod map_build;
 mod montecarlo_bias;
