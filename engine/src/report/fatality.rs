@@ -650,7 +650,7 @@ fn check_event_and_config(
 }
 
 /// `Brake State: Major Brake Fault`: each component's label (its name without one) and state,
-/// joined by ", "; `nominal` for a space without components.
+/// joined by ", "; `no components` for a space without any.
 pub fn config_name(space: &CellSpace, config: ConfigId) -> String {
     if space.components.is_empty() {
         return "no components".to_string();
