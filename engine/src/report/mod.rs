@@ -7,6 +7,7 @@ pub mod check;
 pub mod classes;
 pub mod csv;
 pub mod dot;
+pub mod fatality;
 pub mod forward;
 pub mod json;
 pub mod map;

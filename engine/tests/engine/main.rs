@@ -9,7 +9,9 @@
 //! - the tank: `tank_dynamics`;
 //! - cells and scenarios: `space`, `scenario_model`;
 //! - maps: `map_build`, `incremental`, `shard`;
-//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`, `classes`;
+//! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`, `classes`
+//!   (the scenario classes and their member sequences), `fatality` (the fatality map and its
+//!   pictures);
 //! - Monte Carlo: `montecarlo_closed_form`, `montecarlo_bias`, `montecarlo_reproducible`.
 //!
 //! The shared test support (a system whose map is known exactly, random chains, the
@@ -25,6 +27,7 @@ mod agv_time_gap;
 mod bpa_ranked;
 mod classes;
 mod decomposition;
+mod fatality;
 mod incremental;
 mod map_build;
 mod montecarlo_bias;
