@@ -183,6 +183,23 @@ pub struct ScenariosArgs {
     /// Which Top Event (default: the first one).
     #[arg(long, value_name = "NAME")]
     pub top_event: Option<String>,
+    /// Write the fatality map (the probability of the Top Event within the remaining mission
+    /// from each cell if nothing else changes) to FILE: a picture (.svg, .png), or its cells
+    /// (.csv) or cells and contour (.json).
+    #[arg(long, value_name = "FILE")]
+    pub fatality_map: Option<PathBuf>,
+    /// The configuration of the fatality map, as the component states that differ from the
+    /// initial configuration (NAME=STATE, repeatable; default: the change of the most probable
+    /// class applied to the initial configuration).
+    #[arg(long, value_name = "NAME=STATE")]
+    pub fatality_of: Vec<String>,
+    /// The remaining mission of the fatality map: whole steps or a time with its unit
+    /// (default: the mission time).
+    #[arg(long, value_name = "T")]
+    pub fatality_horizon: Option<String>,
+    /// The level whose contour the fatality map draws, in (0, 1).
+    #[arg(long, value_name = "L", default_value_t = 0.5)]
+    pub fatality_level: f64,
 }
 
 /// Confirmation by the continuous system (`run` and `forward`).

@@ -8,6 +8,7 @@ use ccmt_engine::classes::{ClassError, MemberSettings};
 use ccmt_engine::decompose::DecomposeError;
 use ccmt_engine::model;
 use ccmt_engine::report::classes::{self as report, ClassContext};
+use ccmt_engine::report::fatality::{FatalityMap, PictureOptions, SaveError};
 
 use super::output::{pretty, write_out};
 use super::{Globals, ScenariosArgs, TableFormat, maps, top_event_index};
@@ -54,9 +55,131 @@ pub fn execute(args: ScenariosArgs, globals: &Globals) -> Result<(), ExitError> 
         top,
         sequences: args.sequences,
     };
+    if let Some(path) = &args.fatality_map {
+        fatality_map(&args, &model, &pipeline, &classes, path)?;
+    }
     write_out(args.output.as_deref(), &mut |w| match args.format {
         TableFormat::Text => w.write_all(report::text(&ctx).as_bytes()),
         TableFormat::Json => w.write_all(pretty(&report::json(&ctx)).as_bytes()),
         TableFormat::Csv => report::csv(&ctx, w),
     })
+}
+
+/// The fatality map `--fatality-map` asks for, written by its extension.
+fn fatality_map(
+    args: &ScenariosArgs,
+    model: &ccmt_engine::model::Model,
+    pipeline: &Pipeline<'_>,
+    classes: &ccmt_engine::classes::ClassReport,
+    path: &std::path::Path,
+) -> Result<(), ExitError> {
+    let level = args.fatality_level;
+    if !(level > 0.0 && level < 1.0) {
+        return Err(ExitError::Input(format!(
+            "--fatality-level {level} must lie in (0, 1)"
+        )));
+    }
+    let steps = match &args.fatality_horizon {
+        None => pipeline.mission_steps,
+        Some(text) => super::run::mission_steps(model, Some(text)).map_err(|e| {
+            ExitError::Input(
+                e.to_string()
+                    .replace("--mission-time", "--fatality-horizon"),
+            )
+        })?,
+    };
+    let space = &model.space;
+    let initial = model
+        .initial
+        .first()
+        .map(|(c, _)| c.config)
+        .unwrap_or(ccmt_engine::space::ConfigId(0));
+    let mut states = space.config_states(initial);
+    if args.fatality_of.is_empty() {
+        // The most probable class's change, applied to the initial configuration.
+        if let Some(c) = classes.classes.first() {
+            for ch in &classes.labels.labels[c.label].changes {
+                states[ch.component] = ch.to;
+            }
+        }
+    }
+    for given in &args.fatality_of {
+        let (name, state) = given.split_once('=').ok_or_else(|| {
+            ExitError::Input(format!(
+                "--fatality-of `{given}`: give NAME=STATE, e.g. {}",
+                space
+                    .components
+                    .first()
+                    .map_or("brake=Major".to_string(), |c| format!(
+                        "{}={}",
+                        c.name,
+                        c.values.last().cloned().unwrap_or_default()
+                    ))
+            ))
+        })?;
+        let (name, state) = (name.trim(), state.trim());
+        let m = space
+            .components
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| {
+                ExitError::Input(format!(
+                    "--fatality-of: the scenario has no component named `{name}` (valid: {})",
+                    space
+                        .components
+                        .iter()
+                        .map(|c| format!("`{}`", c.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })?;
+        let s = space.components[m].index_of(state).ok_or_else(|| {
+            ExitError::Input(format!(
+                "--fatality-of: component `{name}` has no state `{state}` (valid: {})",
+                space.components[m]
+                    .values
+                    .iter()
+                    .map(|v| format!("`{v}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))
+        })?;
+        states[m] = s;
+    }
+    let config = space.config_of(&states);
+    let map = FatalityMap::for_model(
+        model,
+        &pipeline.chain,
+        pipeline.params.event,
+        config,
+        steps,
+        None,
+    )
+    .map_err(|e| ExitError::Input(format!("--fatality-map: {e}")))?;
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("csv") => write_out(Some(path), &mut |w| map.write_csv(w)),
+        Some("json") => {
+            let contour = map
+                .contour(level)
+                .map_err(|e| ExitError::Input(format!("--fatality-map: {e}")))?;
+            write_out(Some(path), &mut |w| map.write_json(&contour, w))
+        }
+        _ => {
+            let options = PictureOptions {
+                level,
+                ..PictureOptions::default()
+            };
+            map.save_picture(path, &options).map_err(|e| match e {
+                SaveError::Refused(e) => ExitError::Input(format!(
+                    "--fatality-map {}: {e} (or .csv, .json for the cells)",
+                    path.display()
+                )),
+                e => ExitError::Failure(e.to_string()),
+            })
+        }
+    }
 }
