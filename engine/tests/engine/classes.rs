@@ -158,7 +158,7 @@ proptest! {
         let (first, last) = (window.0.min(window.1).min(mission - 1), window.0.max(window.1).min(mission - 1));
         let occupancy = Occupancy::new(&chain, &start, &labels, mission);
         for label in 0..labels.len() {
-            let in_region = |s: usize| !parity || s % 2 == 0;
+            let in_region = |s: usize| !parity || s.is_multiple_of(2);
             let target = ClassTarget { label, first_step: first, last_step: last, in_region: &in_region };
             let found = heaviest(&chain, &labels, &occupancy, 0, mission, &target, k, u64::MAX);
             prop_assert!(!found.stopped);
