@@ -13,7 +13,7 @@
 //! `fsutil`, `bounded`, `resources`, `truncation`; `space`; `scenario` (the file format and the
 //! editable document); `components`, `topevent`, `system`; `map`; `model` (a checked scenario);
 //! `markov`; `bpa`, `montecarlo`; `weight`, `importance`, `uncertainty`, `decompose`,
-//! `confirm`; `analysis` (the pipeline); `refine`; `report`, `export`, `synthetic`; `jobs`.
+//! `classes`, `confirm`; `analysis` (the pipeline); `refine`; `report`, `export`, `synthetic`; `jobs`.
 
 pub mod analysis;
 pub mod bounded;

@@ -37,6 +37,7 @@ const ENGINE_LAYERS: &[&[&str]] = &[
         "importance",
         "uncertainty",
         "decompose",
+        "classes",
         "confirm",
     ],
     &["analysis"],

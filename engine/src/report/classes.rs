@@ -292,13 +292,21 @@ pub fn text(ctx: &ClassContext<'_>) -> String {
         }
         let mm = &c.members;
         if i < r.members_searched && ctx.sequences > 0 {
+            let n = mm.listed.len().min(ctx.sequences);
+            let listed = if n == 1 {
+                "the heaviest sequence holds".to_string()
+            } else {
+                format!("the {n} heaviest sequences hold")
+            };
+            let takes = match mm.for_99 {
+                Count::Exact(1) => "1 sequence".to_string(),
+                c => format!("{} sequences", count_text(c)),
+            };
             let _ = writeln!(
                 out,
-                "      the {} heaviest sequences hold {} of it ({}); 99 % of it takes {} sequences{}",
-                mm.listed.len().min(ctx.sequences),
+                "      {listed} {} of it ({}); 99 % of it takes {takes}{}",
                 fmt_probability(mm.listed_share * c.probability()),
                 share_text(mm.listed_share),
-                count_text(mm.for_99),
                 if mm.incomplete {
                     " (the search stopped at its budget)"
                 } else {
