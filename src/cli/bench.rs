@@ -117,6 +117,18 @@ pub enum BenchCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The scenario classes with the heaviest member sequences of every class over 1 % of
+    /// P(TE within T) (the map is built once, outside the timing).
+    Scenarios {
+        scenario: PathBuf,
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Member sequences per class.
+        #[arg(long, default_value_t = 10)]
+        sequences: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Build a scenario's map.
     Map {
         scenario: PathBuf,
@@ -385,6 +397,15 @@ pub fn execute(command: BenchCommand) -> Result<(), ExitError> {
             json: as_json,
         } => report(
             super::bench_decompose::run(&scenario, repeats, windows)?,
+            as_json,
+        ),
+        BenchCommand::Scenarios {
+            scenario,
+            repeats,
+            sequences,
+            json: as_json,
+        } => report(
+            super::bench_scenarios::run(&scenario, repeats, sequences)?,
             as_json,
         ),
         BenchCommand::Map {

@@ -7,6 +7,7 @@ mod args;
 mod bench;
 mod bench_decompose;
 mod bench_edit;
+mod bench_scenarios;
 mod export;
 mod forward;
 pub mod limits;
