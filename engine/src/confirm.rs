@@ -244,17 +244,13 @@ pub fn confirm(
             let unconditional = Check::of(tally.estimate(request.runs, request.bias), zero_scale);
             let weight = weights.node[node as usize];
             let path = tree.nodes[node as usize].path_probability;
-            let over = |c: f64, check: &Check| c > factor * check.high;
-            let verdict = if over(weight, &unconditional) || over(path, &conditional) {
-                Verdict::Artifact
-            } else if unconditional.hits >= request.min_hits
-                && weight * factor >= unconditional.low
-                && !(conditional.hits >= request.min_hits && path * factor < conditional.low)
-            {
-                Verdict::Confirmed
-            } else {
-                Verdict::Inconclusive
-            };
+            let verdict = judge(
+                weight,
+                &unconditional,
+                Some((path, &conditional)),
+                factor,
+                request.min_hits,
+            );
             Confirmation {
                 conditional,
                 unconditional,
@@ -294,6 +290,33 @@ pub fn confirm(
         missed,
         largest_weight: zero_scale,
     })
+}
+
+/// The verdict rule of semantics §10 on a chain figure and the unconditional check of it, with
+/// the conditional check of its path probability where there is one (`(path probability,
+/// check)`): `artifact` when a chain figure exceeds `factor` times the upper end of its check;
+/// `confirmed` when the unconditional check has `min_hits` hits, the figure times `factor`
+/// reaches its lower end, and the conditional check (with hits enough) does not put the path
+/// probability below its interval by more than `factor`; `inconclusive` otherwise.
+pub fn judge(
+    figure: f64,
+    unconditional: &Check,
+    conditional: Option<(f64, &Check)>,
+    factor: f64,
+    min_hits: u64,
+) -> Verdict {
+    let over = |c: f64, check: &Check| c > factor * check.high;
+    if over(figure, unconditional) || conditional.is_some_and(|(path, check)| over(path, check)) {
+        Verdict::Artifact
+    } else if unconditional.hits >= min_hits
+        && figure * factor >= unconditional.low
+        && !conditional
+            .is_some_and(|(path, check)| check.hits >= min_hits && path * factor < check.low)
+    {
+        Verdict::Confirmed
+    } else {
+        Verdict::Inconclusive
+    }
 }
 
 /// Sums of weights credited to one sequence.
