@@ -237,6 +237,10 @@ pub trait RunObserver {
     /// The run was absorbed at boundary `step` into the Top Events `events` (bits) or a sink,
     /// with this likelihood-ratio weight; or was not absorbed within the horizon (`None`).
     fn end(&mut self, absorbed: Option<Absorbed>);
+    /// The check that absorbed the run saw this state and these components (called just
+    /// before `end`; the components are those under which the state is in the event or sink:
+    /// after the boundary's per-step changes, before a rate change the run stopped at).
+    fn stopped(&mut self, _state: &[f64], _modes: &[u32], _components: &[u32]) {}
 }
 
 /// How an observed run was absorbed.
@@ -364,6 +368,7 @@ impl Sampler<'_> {
             weight: log_weight.exp(),
         };
         if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
+            watch.stopped(&state, &modes, &components);
             return Some(end(0, hit, log_weight));
         }
         watch.boundary(0, &state, &modes, &components);
@@ -413,6 +418,7 @@ impl Sampler<'_> {
                     let (target, log_ratio) = laws[m].jump(components[m], stream.uniform());
                     log_weight += log_ratio;
                     if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
+                        watch.stopped(&state, &modes, &components);
                         return Some(end(k + 1, hit, log_weight));
                     }
                     components[m] = target;
@@ -422,6 +428,7 @@ impl Sampler<'_> {
                         survival_rate = survival(&components);
                     }
                     if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
+                        watch.stopped(&state, &modes, &components);
                         return Some(end(k + 1, hit, log_weight));
                     }
                 }
@@ -437,6 +444,7 @@ impl Sampler<'_> {
                     }
                 }
                 if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
+                    watch.stopped(&state, &modes, &components);
                     return Some(end(k + 1, hit, log_weight));
                 }
             }
