@@ -26,6 +26,7 @@
 pub mod interval;
 pub mod laws;
 pub mod start;
+pub mod steered;
 pub mod stream;
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -277,6 +278,17 @@ pub fn simulate_observed<O: RunObserver + Send>(
     control: &SimulationControl<'_>,
     observer: impl Fn() -> O + Sync,
 ) -> Result<(Simulation, Vec<O>), SimulationError> {
+    simulate_scheduled(request, None, control, observer)
+}
+
+/// `simulate_observed`, with the laws of each step taken from `schedule` (`steered`) instead
+/// of the request's bias where one is given.
+fn simulate_scheduled<O: RunObserver + Send>(
+    request: &SimulationRequest<'_>,
+    schedule: Option<&[Vec<Law>]>,
+    control: &SimulationControl<'_>,
+    observer: impl Fn() -> O + Sync,
+) -> Result<(Simulation, Vec<O>), SimulationError> {
     let model = request.model;
     if request.runs == 0 {
         return Err(SimulationError::NoRuns);
@@ -291,6 +303,7 @@ pub fn simulate_observed<O: RunObserver + Send>(
     let sampler = Sampler {
         request,
         laws: &laws,
+        schedule,
     };
     let blocks = request.runs.div_ceil(BLOCK);
     let done = AtomicU64::new(0);
@@ -332,12 +345,14 @@ pub fn simulate_observed<O: RunObserver + Send>(
         return Err(SimulationError::Cancelled);
     }
     let (outcomes, observers): (Vec<Vec<Outcome>>, Vec<O>) = results.into_iter().unzip();
-    Ok((summarize(request, &outcomes), observers))
+    Ok((summarize(request, schedule.is_some(), &outcomes), observers))
 }
 
 struct Sampler<'a> {
     request: &'a SimulationRequest<'a>,
     laws: &'a [Law],
+    /// Per step, the laws that replace `laws` (steered sampling).
+    schedule: Option<&'a [Vec<Law>]>,
 }
 
 impl Sampler<'_> {
@@ -351,9 +366,14 @@ impl Sampler<'_> {
         let request = self.request;
         let model = request.model;
         let system = model.system.as_ref();
-        let laws = self.laws;
+        let laws_at = |k: usize| {
+            self.schedule
+                .and_then(|s| s.get(k))
+                .map_or(self.laws, Vec::as_slice)
+        };
+        let mut laws = laws_at(0);
         let dt = model.dt;
-        let weighted = request.bias != 1.0;
+        let weighted = request.bias != 1.0 || self.schedule.is_some();
         let mut stream = Stream::new(request.seed, run);
         let StartState {
             mut state,
@@ -380,17 +400,33 @@ impl Sampler<'_> {
             .map(|(law, &s)| stream.exponential(law.biased_exit(s)))
             .collect();
         let mut next = earliest(&clock);
-        let survival = |components: &[u32]| -> f64 {
+        let survival = |laws: &[Law], components: &[u32]| -> f64 {
             laws.iter()
                 .zip(components)
                 .map(|(law, &s)| law.log_survival_ratio(s))
                 .sum()
         };
-        let mut survival_rate = if weighted { survival(&components) } else { 0.0 };
+        let mut survival_rate = if weighted {
+            survival(laws, &components)
+        } else {
+            0.0
+        };
         let per_step = laws.iter().any(Law::is_per_step);
         let checks = request.checks_per_step;
         let mut t = 0.0;
         for k in 0..request.steps {
+            if k > 0 && self.schedule.is_some() {
+                // The step's own laws; a rate component's next change is drawn again at the
+                // new rate (the exponential forgets the time already waited).
+                laws = laws_at(k);
+                for (m, law) in laws.iter().enumerate() {
+                    if !law.is_per_step() {
+                        clock[m] = t + stream.exponential(law.biased_exit(components[m]));
+                    }
+                }
+                next = earliest(&clock);
+                survival_rate = survival(laws, &components);
+            }
             for c in 1..=checks {
                 let t_check = if c == checks {
                     (k + 1) as f64 * dt
@@ -425,7 +461,7 @@ impl Sampler<'_> {
                     clock[m] = t + stream.exponential(laws[m].biased_exit(target));
                     next = earliest(&clock);
                     if weighted {
-                        survival_rate = survival(&components);
+                        survival_rate = survival(laws, &components);
                     }
                     if let Some(hit) = classifier.absorbed(&state, &modes, &components) {
                         watch.stopped(&state, &modes, &components);
@@ -466,11 +502,15 @@ fn earliest(clock: &[f64]) -> (usize, f64) {
 }
 
 /// Sums the outcomes in run order into estimates by step.
-fn summarize(request: &SimulationRequest<'_>, outcomes: &[Vec<Outcome>]) -> Simulation {
+fn summarize(
+    request: &SimulationRequest<'_>,
+    scheduled: bool,
+    outcomes: &[Vec<Outcome>],
+) -> Simulation {
     let model = request.model;
     let space = &model.space;
     let steps = request.steps;
-    let weighted = request.bias != 1.0;
+    let weighted = request.bias != 1.0 || scheduled;
     let sink_names: Vec<String> = space
         .sink_regions()
         .map(|r| sink_name(space, space.region_kind(r)).unwrap_or_default())
