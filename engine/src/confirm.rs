@@ -27,6 +27,8 @@
 //! interval, and the conditional check does not contradict; `inconclusive` otherwise (too few
 //! hits, or the chain below the interval by more than `f`: `ratio` tells which).
 
+pub mod classes;
+
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 

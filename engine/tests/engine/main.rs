@@ -23,6 +23,7 @@ mod agv_rk4;
 mod agv_standstill;
 mod agv_time_gap;
 mod bpa_ranked;
+mod class_confirm;
 mod decomposition;
 mod incremental;
 mod map_build;
