@@ -242,6 +242,9 @@ pub trait RunObserver {
     /// before `end`; the components are those under which the state is in the event or sink:
     /// after the boundary's per-step changes, before a rate change the run stopped at).
     fn stopped(&mut self, _state: &[f64], _modes: &[u32], _components: &[u32]) {}
+    /// The run reached the horizon unabsorbed with this likelihood-ratio weight (called just
+    /// before `end(None)`).
+    fn survived(&mut self, _weight: f64) {}
 }
 
 /// How an observed run was absorbed.
@@ -486,6 +489,7 @@ impl Sampler<'_> {
             }
             watch.boundary(k + 1, &state, &modes, &components);
         }
+        watch.survived(log_weight.exp());
         None
     }
 }
