@@ -22,8 +22,13 @@
 //! changes it at the end, credits that step's change. The difference is of the order of the
 //! probability of a change within one step, far inside the verdict's factor.
 //!
-//! Each class's estimate gets the interval and the zero-hit bound of the sequence
-//! confirmation (`Check`), and the verdict its rule (`judge`, without a conditional check).
+//! Each class's estimate gets the interval of the sequence confirmation (`Check`) and the
+//! verdict its rule (`judge`, without a conditional check). A class with no hit has the upper
+//! end of a zero count scaled by the largest weight of a run that made a change of the class,
+//! whether or not it entered: a hit through the same draws would have weighed about as much.
+//! (The sequences' one scale, the largest weight of an entering run, would do under a single
+//! bias, where every run with one change weighs about `1/F`; steered, the weights differ from
+//! class to class, and that scale would be too small for the classes the steering neglects.)
 //!
 //! The runs are those of the sequence confirmation (the same seed, streams and failure bias),
 //! or *steered* (`Sampling::Steered`): failure biasing that varies with the step and the kind
@@ -84,6 +89,9 @@ pub struct PartCheck {
     /// Chain over estimate (`None` when the estimate is 0).
     pub ratio: Option<f64>,
     pub verdict: Verdict,
+    /// The scale of the zero-hit bound: the largest weight a run that made the part's change
+    /// carried, entered or not (0 when no run did: the bound is left unscaled).
+    pub scale: f64,
 }
 
 /// The confirmation of a decomposition's classes.
@@ -106,6 +114,8 @@ pub struct ClassConfirmResult {
     /// Runs whose last change was out of a cell the map has no state for (or between
     /// configurations `h` does not join): the chain has no figure for them (0).
     pub unmapped: Check,
+    /// The runs that made such a change, entered or not.
+    pub unmapped_runs: u64,
     /// P(TE within T), every entry counted.
     pub total: PartCheck,
     /// The largest weight a run that entered within the mission carried (0 when none did):
@@ -210,7 +220,10 @@ where
         class_count,
         cells: Vec::new(),
         stopped: None,
+        survived: None,
         tallies: vec![Tally::default(); class_count + PARTS],
+        exposed: vec![0.0; class_count + PARTS],
+        unmapped_runs: 0,
         largest_weight: 0.0,
         bad_class: None,
     };
@@ -224,6 +237,8 @@ where
         }
     };
     let mut tallies = vec![Tally::default(); class_count + PARTS];
+    let mut exposed = vec![0.0f64; class_count + PARTS];
+    let mut unmapped_runs = 0;
     let mut largest_weight: f64 = 0.0;
     for o in &observers {
         if let Some(class) = o.bad_class {
@@ -235,26 +250,32 @@ where
         for (total, t) in tallies.iter_mut().zip(&o.tallies) {
             total.merge(t);
         }
+        for (most, &w) in exposed.iter_mut().zip(&o.exposed) {
+            *most = most.max(w);
+        }
+        unmapped_runs += o.unmapped_runs;
         largest_weight = largest_weight.max(o.largest_weight);
     }
     let plain = schedule.is_none() && bias == 1.0;
-    let check = |t: &Tally| {
+    let check = |t: &Tally, scale: f64| {
         let e = if plain && t.squares == t.sum {
             interval::plain(t.hits, runs)
         } else {
             interval::weighted(t.sum, t.squares, t.hits, runs)
         };
-        Check::of(e, largest_weight)
+        Check::of(e, scale)
     };
-    let part = |t: &Tally, chain: f64| {
-        let check = check(t);
+    let part_scaled = |t: &Tally, chain: f64, scale: f64| {
+        let check = check(t, scale);
         PartCheck {
             check,
             chain,
             ratio: (check.estimate > 0.0).then(|| chain / check.estimate),
             verdict: judge(chain, &check, None, request.factor, request.min_hits),
+            scale,
         }
     };
+    let part = |i: usize, chain: f64| part_scaled(&tallies[i], chain, exposed[i]);
     let base = class_count;
     Ok(ClassConfirmResult {
         runs,
@@ -265,14 +286,15 @@ where
         classes: d
             .classes
             .iter()
-            .zip(&tallies)
-            .map(|(c, t)| part(t, c.probability))
+            .enumerate()
+            .map(|(i, c)| part(i, c.probability))
             .collect(),
-        unclassified: part(&tallies[base + UNCLASSIFIED], d.unclassified.probability),
-        no_change: part(&tallies[base + NO_CHANGE], d.no_change),
-        initial: part(&tallies[base + INITIAL], d.initial),
-        unmapped: check(&tallies[base + UNMAPPED]),
-        total: part(&tallies[base + TOTAL], d.total),
+        unclassified: part(base + UNCLASSIFIED, d.unclassified.probability),
+        no_change: part(base + NO_CHANGE, d.no_change),
+        initial: part(base + INITIAL, d.initial),
+        unmapped: check(&tallies[base + UNMAPPED], exposed[base + UNMAPPED]),
+        unmapped_runs,
+        total: part_scaled(&tallies[base + TOTAL], d.total, largest_weight),
         largest_weight,
     })
 }
@@ -298,33 +320,27 @@ struct Credit<'a, F> {
     cells: Vec<Cell>,
     /// The configuration the absorbing check saw.
     stopped: Option<ConfigId>,
+    /// The weight of a run that reached the horizon.
+    survived: Option<f64>,
+    /// Per tally, the weights credited to it.
     tallies: Vec<Tally>,
+    /// Per tally, the largest weight of a run that made its change (entered or not).
+    exposed: Vec<f64>,
+    /// Runs that made an unmapped change.
+    unmapped_runs: u64,
     largest_weight: f64,
     bad_class: Option<usize>,
 }
 
 impl<F: Fn(FaultTerm) -> Option<usize>> Credit<'_, F> {
-    /// The tally a run that entered at boundary `tau` goes to.
-    fn credit(&mut self, tau: usize) -> usize {
+    /// The tally of the run's change during step `k → k+1`, from its cell at boundary `k` to
+    /// configuration `to`.
+    fn tally_of(&mut self, k: usize, to: ConfigId) -> usize {
         let base = self.class_count;
-        if tau == 0 {
-            return base + INITIAL;
-        }
-        let entered = self.stopped.unwrap_or(self.cells[tau - 1].config);
-        let config_at = |j: usize| {
-            if j == tau {
-                entered
-            } else {
-                self.cells[j].config
-            }
-        };
-        let Some(k) = (0..tau).rev().find(|&k| config_at(k + 1) != config_at(k)) else {
-            return base + NO_CHANGE;
-        };
         let from = self.cells[k];
         let term = self
             .labels
-            .label_of(from.config, config_at(k + 1))
+            .label_of(from.config, to)
             .zip(self.chain.state_of(from))
             .map(|(label, state)| FaultTerm {
                 state,
@@ -347,6 +363,7 @@ impl<F: Fn(FaultTerm) -> Option<usize>> RunObserver for Credit<'_, F> {
     fn start(&mut self, _run: u64) {
         self.cells.clear();
         self.stopped = None;
+        self.survived = None;
     }
 
     fn boundary(&mut self, _k: usize, state: &[f64], modes: &[u32], components: &[u32]) {
@@ -360,15 +377,55 @@ impl<F: Fn(FaultTerm) -> Option<usize>> RunObserver for Credit<'_, F> {
         self.stopped = Some(self.space.config_of(components));
     }
 
+    fn survived(&mut self, weight: f64) {
+        self.survived = Some(weight);
+    }
+
     fn end(&mut self, absorbed: Option<Absorbed>) {
-        let Some(a) = absorbed else { return };
-        if a.events & (1 << self.event) == 0 || a.step > self.mission {
+        let base = self.class_count;
+        // The run's last boundary `n` and its configuration there: the entry's (or the sink's)
+        // when it was absorbed, else the horizon's.
+        let (weight, n, last) = match (absorbed, self.stopped) {
+            (Some(a), Some(config)) => (a.weight, self.cells.len(), config),
+            _ => match (self.survived, self.cells.last()) {
+                (Some(w), Some(cell)) => (w, self.cells.len() - 1, cell.config),
+                _ => return,
+            },
+        };
+        let entered =
+            absorbed.is_some_and(|a| a.events & (1 << self.event) != 0 && a.step <= self.mission);
+        if absorbed.is_some_and(|a| a.step == 0) {
+            self.exposed[base + INITIAL] = self.exposed[base + INITIAL].max(weight);
+            if entered {
+                self.tallies[base + INITIAL].add(weight);
+                self.tallies[base + TOTAL].add(weight);
+                self.largest_weight = self.largest_weight.max(weight);
+            }
             return;
         }
-        self.largest_weight = self.largest_weight.max(a.weight);
-        let to = self.credit(a.step);
-        self.tallies[to].add(a.weight);
-        self.tallies[self.class_count + TOTAL].add(a.weight);
+        let mut credit = base + NO_CHANGE;
+        let mut unmapped = false;
+        for k in 0..n {
+            let to = if k + 1 == n {
+                last
+            } else {
+                self.cells[k + 1].config
+            };
+            if to != self.cells[k].config {
+                credit = self.tally_of(k, to);
+                self.exposed[credit] = self.exposed[credit].max(weight);
+                unmapped |= credit == base + UNMAPPED;
+            }
+        }
+        if credit == base + NO_CHANGE {
+            self.exposed[credit] = self.exposed[credit].max(weight);
+        }
+        self.unmapped_runs += u64::from(unmapped);
+        if entered {
+            self.tallies[credit].add(weight);
+            self.tallies[base + TOTAL].add(weight);
+            self.largest_weight = self.largest_weight.max(weight);
+        }
     }
 }
 

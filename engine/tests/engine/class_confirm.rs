@@ -410,7 +410,7 @@ fn where_the_chain_is_exact_the_classes_are_confirmed() {
         assert!(covers(&p.check, p.chain), "{what}: {p:?}");
     }
     assert_eq!((r.initial.chain, r.initial.check.hits), (0.0, 0));
-    assert_eq!(r.unmapped.hits, 0);
+    assert_eq!((r.unmapped.hits, r.unmapped_runs), (0, 0));
     assert_eq!(r.unclassified.check.hits, 0);
     // The parts add up, run for run: every entry is credited once.
     let hits: u64 = r.classes.iter().map(|p| p.check.hits).sum::<u64>()
@@ -458,6 +458,16 @@ fn where_the_chain_diffuses_the_class_it_overstates_is_an_artifact() {
         "steps 7–9: {late:?}"
     );
     assert_eq!(late.verdict, Verdict::Artifact, "{late:?}");
+    // No run entered through it, so its upper end is a zero count's, scaled by the weight of
+    // the runs that made its change: under one bias F about 1/F (the change's p / (F p), the
+    // stays' (1 − p) / (1 − F p) per step).
+    let bias = s.bias();
+    assert!(
+        late.scale > 1.0 / bias && late.scale < 3.0 / bias,
+        "{late:?}"
+    );
+    let z2 = 1.959_963_984_540_054_f64.powi(2);
+    assert!((late.check.high - late.scale * z2 / (4000.0 + z2)).abs() < 1e-12 * late.check.high);
     assert_eq!(early.verdict, Verdict::Confirmed, "steps 0–6: {early:?}");
     assert!(d.no_change > 0.9, "{}", d.no_change);
     assert_eq!(r.no_change.check.hits, 0);
@@ -601,9 +611,7 @@ fn without_ratio(c: &Check, runs: u64) -> Check {
 /// with the ratio dropped, at least one class does not (returned: how many).
 fn steered_agrees_with_plain(
     s: &Setup,
-    chain: &Chain<'_>,
     labels: &ChangeLabels,
-    d: &Decomposition,
     plain: &ClassConfirmResult,
     steered: &ClassConfirmResult,
 ) -> usize {
@@ -643,7 +651,6 @@ fn steered_agrees_with_plain(
             if off { " (disagrees)" } else { "" }
         );
     }
-    let _ = (chain, d);
     off_without
 }
 
@@ -673,7 +680,7 @@ fn steered_runs_agree_with_plain_sampling_and_the_exact_chain_on_the_drift() {
         .confirm(&chain, &labels, &d, 4000, 22, Sampling::Steered(&schedule))
         .unwrap();
     assert_eq!(steered.bias, None);
-    let off = steered_agrees_with_plain(&s, &chain, &labels, &d, &plain, &steered);
+    let off = steered_agrees_with_plain(&s, &labels, &plain, &steered);
     assert!(off >= 2, "without the ratio {off} classes disagree");
     for (c, q) in steered.classes.iter().enumerate() {
         let name = s.class_name(&labels, c);
@@ -723,7 +730,7 @@ fn steered_runs_agree_with_plain_sampling_on_the_tank() {
             Sampling::Steered(&schedule),
         )
         .unwrap();
-    let off = steered_agrees_with_plain(&s, &chain, &labels, &d, &plain, &steered);
+    let off = steered_agrees_with_plain(&s, &labels, &plain, &steered);
     assert!(off >= 1, "without the ratio {off} classes disagree");
     assert!(plain.total.check.hits > 500, "{:?}", plain.total);
 }
