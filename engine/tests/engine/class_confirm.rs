@@ -156,6 +156,13 @@ fn refined_design() {
         d.no_change,
         d.fault
     );
+    for (l, label) in labels.labels.iter().enumerate() {
+        eprintln!(
+            "{}: {:.3e} by the chain",
+            label.name,
+            d.by_label_step[l].iter().sum::<f64>()
+        );
+    }
     let over: Vec<usize> = (0..classes.count())
         .filter(|&c| d.classes[c].probability >= 0.01 * d.total)
         .collect();
@@ -226,6 +233,14 @@ fn refined_design() {
                 "{}",
                 line(&classes.name(&labels, k), &r.classes[k], d.total)
             );
+        }
+        for (l, label) in labels.labels.iter().enumerate() {
+            let per = classes.count() / labels.len();
+            let hits: u64 = r.classes[l * per..(l + 1) * per]
+                .iter()
+                .map(|p| p.check.hits)
+                .sum();
+            eprintln!("{}: {hits} hits", label.name);
         }
         eprintln!("{}", line("P(TE within T)", &r.total, d.total));
         eprintln!("{}", line("no change", &r.no_change, d.total));
