@@ -12,7 +12,8 @@
 //! - the chain and the BPA: `oracle`, `bpa_ranked`, `weights`, `decomposition`, `classes`
 //!   (the scenario classes and their member sequences), `fatality` (the fatality map and its
 //!   pictures);
-//! - Monte Carlo: `montecarlo_closed_form`, `montecarlo_bias`, `montecarlo_reproducible`.
+//! - Monte Carlo: `montecarlo_closed_form`, `montecarlo_bias`, `montecarlo_reproducible`,
+//!   `class_confirm` (the scenario classes confirmed by the continuous system).
 //!
 //! The shared test support (a system whose map is known exactly, random chains, the
 //! repository's files) is `ccmt_testkit` (tests/testkit).
@@ -25,6 +26,7 @@ mod agv_rk4;
 mod agv_standstill;
 mod agv_time_gap;
 mod bpa_ranked;
+mod class_confirm;
 mod classes;
 mod decomposition;
 mod fatality;
