@@ -200,6 +200,28 @@ pub struct ScenariosArgs {
     /// The level whose contour the fatality map draws, in (0, 1).
     #[arg(long, value_name = "L", default_value_t = 0.5)]
     pub fatality_level: f64,
+    /// Confirm every class by RUNS simulations of the continuous system from the initial
+    /// state, each run that enters the Top Event credited to the class of its last component
+    /// change.
+    #[arg(long, value_name = "RUNS")]
+    pub confirm: Option<u64>,
+    /// Failure bias of the runs (default: about half a component change per run over the
+    /// mission).
+    #[arg(long, value_name = "F", conflicts_with = "confirm_steer")]
+    pub confirm_bias: Option<f64>,
+    /// Steer the runs' fault times and kinds by the chain's own fault terms (importance
+    /// sampling with the exact likelihood ratio: unbiased, more hits per class).
+    #[arg(long)]
+    pub confirm_steer: bool,
+    /// A chain figure within this factor of the interval is confirmed; above it, an artifact.
+    #[arg(long, value_name = "F", default_value_t = 3.0)]
+    pub confirm_factor: f64,
+    /// Fewer hits leave a class inconclusive.
+    #[arg(long, value_name = "N", default_value_t = 10)]
+    pub confirm_min_hits: u64,
+    /// Seed of the runs: the same seed gives the same figures on any thread count.
+    #[arg(long, value_name = "S", default_value_t = 1)]
+    pub confirm_seed: u64,
 }
 
 /// Confirmation by the continuous system (`run` and `forward`).

@@ -5,9 +5,13 @@
 
 use ccmt_engine::analysis::Pipeline;
 use ccmt_engine::classes::{ClassError, MemberSettings};
+use ccmt_engine::confirm::classes::{
+    ClassConfirmError, ClassConfirmRequest, Sampling, Steering, confirm_classes, steering,
+};
 use ccmt_engine::decompose::DecomposeError;
 use ccmt_engine::model;
-use ccmt_engine::report::classes::{self as report, ClassContext};
+use ccmt_engine::montecarlo::Start;
+use ccmt_engine::report::classes::{self as report, ClassContext, ClassVerdict};
 use ccmt_engine::report::fatality::{FatalityMap, PictureOptions, SaveError};
 
 use super::output::{pretty, write_out};
@@ -16,7 +20,7 @@ use crate::exit::ExitError;
 use crate::interrupt::INTERRUPTED;
 
 pub fn execute(args: ScenariosArgs, globals: &Globals) -> Result<(), ExitError> {
-    let model = model::load(&args.scenario)?;
+    let (parsed, model) = model::load_parsed(&args.scenario)?;
     let mission = super::run::mission_steps(&model, args.mission_time.as_deref())?;
     let event = match &args.top_event {
         None => 0,
@@ -47,11 +51,17 @@ pub fn execute(args: ScenariosArgs, globals: &Globals) -> Result<(), ExitError> 
             e @ ClassError::TooLarge(_) => ExitError::Input(e.to_string()),
             e => ExitError::Failure(e.to_string()),
         })?;
+    let verdicts = match args.confirm {
+        None => None,
+        Some(runs) => Some(confirm(
+            &args, &parsed, &model, &pipeline, &classes, runs, globals,
+        )?),
+    };
     let ctx = ClassContext {
         model: &model,
         chain: &pipeline.chain,
         report: &classes,
-        verdicts: None,
+        verdicts: verdicts.as_deref(),
         top,
         sequences: args.sequences,
     };
@@ -182,4 +192,105 @@ fn fatality_map(
             })
         }
     }
+}
+
+/// Every class confirmed by the continuous system, in the report's order.
+fn confirm(
+    args: &ScenariosArgs,
+    parsed: &ccmt_engine::scenario::ParsedScenario,
+    model: &ccmt_engine::model::Model,
+    pipeline: &Pipeline<'_>,
+    classes: &ccmt_engine::classes::ClassReport,
+    runs: u64,
+    globals: &Globals,
+) -> Result<Vec<ClassVerdict>, ExitError> {
+    let mission = pipeline.mission_steps;
+    super::limits::check_steps_of_work(
+        &format!("--confirm {runs}"),
+        model,
+        &[runs, mission as u64],
+    )?;
+    let schedule;
+    let sampling = if args.confirm_steer {
+        let steer = Steering::new(model, mission);
+        schedule = steering(model, &classes.labels, &classes.decomposition, steer)
+            .map_err(|e| ExitError::Input(format!("--confirm-steer: {e}")))?;
+        Sampling::Steered(&schedule)
+    } else {
+        let bias = match args.confirm_bias {
+            None => ccmt_engine::confirm::default_bias(model, mission),
+            Some(f) if f.is_finite() && f > 0.0 => f,
+            Some(f) => {
+                return Err(ExitError::Input(format!(
+                    "--confirm-bias {f} must be a number > 0 (1: plain sampling)"
+                )));
+            }
+        };
+        Sampling::Biased(bias)
+    };
+    let start = Start::from_scenario(parsed, model);
+    let request = ClassConfirmRequest {
+        runs,
+        seed: args.confirm_seed,
+        sampling,
+        factor: args.confirm_factor,
+        min_hits: args.confirm_min_hits,
+        event: pipeline.params.event,
+        decomposition: &classes.decomposition,
+        start: &start,
+        groups: Some(&|i| classes.group_of(i)),
+    };
+    let bar = globals.progress.then(|| {
+        let bar = indicatif::ProgressBar::new(runs);
+        bar.set_message("confirming the classes by the continuous system");
+        bar
+    });
+    let progress = |done: u64, _all: u64| {
+        if let Some(bar) = &bar {
+            bar.set_position(done);
+        }
+    };
+    let result = confirm_classes(
+        model,
+        &pipeline.chain,
+        &classes.labels,
+        |t| classes.classify(t),
+        &request,
+        Some(&INTERRUPTED),
+        Some(&progress),
+    );
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let result = result.map_err(|e| match e {
+        ClassConfirmError::Cancelled => ExitError::Interrupted,
+        ClassConfirmError::NoRuns | ClassConfirmError::Factor(_) => {
+            ExitError::Input(format!("--confirm: {e}"))
+        }
+        e => ExitError::Failure(e.to_string()),
+    })?;
+    let mut out = vec![None; classes.classes.len()];
+    for (i, part) in result.classes.iter().enumerate() {
+        if let Some(p) = classes.position(i) {
+            out[p] = Some(ClassVerdict {
+                estimate: part.check.estimate,
+                low: part.check.low,
+                high: part.check.high,
+                hits: part.check.hits,
+                verdict: part.verdict.name().to_string(),
+            });
+        }
+    }
+    Ok(out
+        .into_iter()
+        .map(|v| {
+            v.unwrap_or(ClassVerdict {
+                estimate: 0.0,
+                low: 0.0,
+                high: 0.0,
+                hits: 0,
+                verdict: "inconclusive".to_string(),
+            })
+        })
+        .collect())
 }

@@ -208,3 +208,42 @@ fn a_bad_class_setting_is_refused_at_its_key() {
         assert!(stderr.contains(wanted), "{table}: {stderr}");
     }
 }
+
+/// Every class over 1 % of the drift at 1 m/s within 7 s (each sample point moves exactly a
+/// cell per step, so the chain is the continuous cart itself; the healthy cart needs 8 s) is
+/// confirmed by the continuous system; the shipped
+/// drift at 0.5 m/s (the chain spreads half a cell's mass a step ahead, the cart does not)
+/// has its heaviest class judged an artifact: the chain puts a Degraded governor from the
+/// first two metres into the event within 8 s, where the cart, 8 cells at 1 m/s from x = 0.2,
+/// arrives a step later.
+#[test]
+fn the_classes_are_confirmed_where_the_chain_is_exact_and_artifacts_where_it_diffuses() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(DRIFT)
+        .unwrap()
+        .replace("velocity = { x = 0.5 }", "velocity = { x = 1.0 }");
+    let exact = dir.path().join("exact.toml");
+    std::fs::write(&exact, text).unwrap();
+    let args = ["--sequences", "0", "--confirm", "4000", "--format", "json"];
+    let v = json(
+        &[
+            &["scenarios", exact.to_str().unwrap(), "--mission-time", "7"],
+            &args[..],
+        ]
+        .concat(),
+    );
+    let total = v["total"].as_f64().unwrap();
+    let mut judged = 0;
+    for c in v["classes"].as_array().unwrap() {
+        if c["probability"].as_f64().unwrap() >= 0.01 * total {
+            assert_eq!(c["confirmation"]["verdict"], "confirmed", "{c}");
+            judged += 1;
+        }
+    }
+    assert!(judged >= 3, "{judged} classes over 1 %");
+    let v = json(&[&["scenarios", DRIFT, "--mission-time", "8"], &args[..]].concat());
+    let top = &v["classes"][0];
+    assert_eq!(top["change"], "Governor: Nominal → Degraded", "{top}");
+    assert_eq!(top["confirmation"]["hits"], 0, "{top}");
+    assert_eq!(top["confirmation"]["verdict"], "artifact", "{top}");
+}

@@ -282,6 +282,35 @@ pub struct ClassReport {
     pub classes: Vec<ScenarioClass>,
     /// Whether the member sequences were looked for (for the first `MemberSettings::classes`).
     pub members_searched: usize,
+    /// The region of every chain state (by index into `regions`).
+    region_of_state: Vec<Option<usize>>,
+    /// The windows over the mission.
+    windows: usize,
+    /// `listed[i]`: the position in `classes` of the decomposition's class `i`, or `usize::MAX`
+    /// for a class of probability 0.
+    listed: Vec<usize>,
+}
+
+impl ClassReport {
+    /// The decomposition's class of a fault term: the classifier the classes were made with,
+    /// for a confirmation by the continuous system (`confirm::classes`), which must credit its
+    /// runs with the same one.
+    pub fn classify(&self, t: FaultTerm) -> Option<usize> {
+        let region = (*self.region_of_state.get(t.state)?)?;
+        let window = self.spec.window_of(t.step).min(self.windows - 1);
+        Some((t.label * self.windows + window) * self.regions.len() + region)
+    }
+
+    /// The group of the decomposition's class `i`: the classes of the same label in the same
+    /// window (their changes carry alike weights in a confirmation's runs).
+    pub fn group_of(&self, i: usize) -> usize {
+        i / self.regions.len().max(1)
+    }
+
+    /// The position in `classes` of the decomposition's class `i` (`None`: probability 0).
+    pub fn position(&self, i: usize) -> Option<usize> {
+        self.listed.get(i).copied().filter(|&p| p != usize::MAX)
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -330,7 +359,6 @@ pub fn classes(
     let d = decompose(chain, &request, &labels, class_count, classify, cancel)?;
     let total = d.total;
     let mut list: Vec<ScenarioClass> = Vec::new();
-    let mut class_slot = vec![usize::MAX; class_count];
     for label in 0..labels.len() {
         for window in 0..windows {
             for region in 0..regions.len() {
@@ -339,7 +367,6 @@ pub fn classes(
                 if figures.probability <= 0.0 {
                     continue;
                 }
-                class_slot[i] = list.len();
                 list.push(ScenarioClass {
                     label,
                     window,
@@ -367,6 +394,10 @@ pub fn classes(
             .then(a.window.cmp(&b.window))
             .then(a.region.cmp(&b.region))
     });
+    let mut positions = vec![usize::MAX; class_count];
+    for (p, c) in list.iter().enumerate() {
+        positions[index(c.label, c.window, c.region)] = p;
+    }
     let mut members_searched = 0;
     if let Some(settings) = member_settings
         && settings.per_class > 0
@@ -415,6 +446,9 @@ pub fn classes(
         decomposition: d,
         classes: list,
         members_searched,
+        region_of_state,
+        windows,
+        listed: positions,
     })
 }
 

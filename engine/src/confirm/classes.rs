@@ -63,7 +63,7 @@ pub enum Sampling<'a> {
 }
 
 /// What to confirm and how.
-#[derive(Debug, Clone, Copy)]
+#[derive(Clone, Copy)]
 pub struct ClassConfirmRequest<'a> {
     pub runs: u64,
     pub seed: u64,
@@ -78,6 +78,11 @@ pub struct ClassConfirmRequest<'a> {
     pub decomposition: &'a Decomposition,
     /// Where the runs begin: the scenario's initial state.
     pub start: &'a Start,
+    /// Classes whose changes carry alike weights (the same label in the same window, in
+    /// different regions): a class no run made its change in borrows the largest weight of a
+    /// run that made a change of its group for its zero-hit bound, the weight a hit would have
+    /// carried. `None`: such a class's bound is left unscaled.
+    pub groups: Option<&'a (dyn Fn(usize) -> usize + Sync)>,
 }
 
 /// One part of P(TE within T) checked: the continuous estimate against the chain's figure.
@@ -275,7 +280,22 @@ where
             scale,
         }
     };
-    let part = |i: usize, chain: f64| part_scaled(&tallies[i], chain, exposed[i]);
+    // A class no run made its change in: the largest weight of a run that made its group's.
+    let mut group_most: std::collections::HashMap<usize, f64> = std::collections::HashMap::new();
+    if let Some(group) = request.groups {
+        for (i, &w) in exposed.iter().take(class_count).enumerate() {
+            let most = group_most.entry(group(i)).or_insert(0.0);
+            *most = most.max(w);
+        }
+    }
+    let scale_of = |i: usize| -> f64 {
+        match (exposed[i], request.groups) {
+            (w, _) if w > 0.0 || i >= class_count => w,
+            (_, Some(group)) => group_most.get(&group(i)).copied().unwrap_or(0.0),
+            (_, None) => 0.0,
+        }
+    };
+    let part = |i: usize, chain: f64| part_scaled(&tallies[i], chain, scale_of(i));
     let base = class_count;
     Ok(ClassConfirmResult {
         runs,

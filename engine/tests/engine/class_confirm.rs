@@ -203,6 +203,7 @@ fn refined_design() {
                 event: 0,
                 decomposition: &d,
                 start: &start,
+                groups: None,
             },
             None,
             None,
@@ -336,6 +337,7 @@ impl Setup {
             event: self.event,
             decomposition: d,
             start: &self.start,
+            groups: None,
         }
     }
 
